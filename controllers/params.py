@@ -1,0 +1,295 @@
+"""Reflex parameter sets: the controller's "policy", loaded from TOML and validated.
+
+A parameter file has two tables::
+
+    [reflex]            # the 22 gains and offsets of GH10 Table I (names and units below)
+    G_SOL = 1.2
+    ...
+    [options]           # model choices on points the GH10 sources leave open (README)
+    hfl_length_rectified = false
+    ...
+
+Shipped sets live in ``controllers/params/<name>.toml`` and are selected by name (``gh2010``,
+``default``); any other argument is read as a file path. A file may give only some fields:
+missing ones take the values of ``gh2010`` (Table I) and the documented option defaults.
+Every value is checked against its allowed range; errors name the field and the range.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from geyer_env.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One numeric field: Table I value, allowed range (inclusive), unit and meaning."""
+
+    value: float
+    lo: float
+    hi: float
+    unit: str
+    doc: str
+
+
+#: GH10 Table I (as reproduced in the thesis), in the order of the compiled parameter vector.
+#: The ranges here are the *allowed* ranges (physically meaningful inputs), not Table I's
+#: tolerance ranges; those are the optimiser's search space.
+REFLEX: dict[str, Spec] = {
+    "G_SOL": Spec(1.2, 0.0, 100.0, "1/F_max", "SOL positive force feedback gain (stance)"),
+    "G_TA": Spec(1.1, 0.0, 100.0, "1/l_opt", "TA length feedback gain"),
+    "l_off_TA": Spec(0.71, 0.0, 2.0, "l_opt", "TA length offset"),
+    "G_SOLTA": Spec(0.3, 0.0, 100.0, "1/F_max", "SOL force inhibition of TA (stance)"),
+    "G_GAS": Spec(1.1, 0.0, 100.0, "1/F_max", "GAS positive force feedback gain (stance)"),
+    "S0_VAS": Spec(0.09, 0.0, 1.0, "1", "VAS pre-stimulation in stance"),
+    "G_VAS": Spec(1.15, 0.0, 100.0, "1/F_max", "VAS positive force feedback gain (stance)"),
+    "k_phi": Spec(2.0, 0.0, 100.0, "1/rad", "VAS inhibition by knee over-extension"),
+    "phi_k_off": Spec(2.97, 1.5, 3.2, "rad", "knee angle above which VAS is inhibited"),
+    "S0_BAL": Spec(0.05, 0.0, 1.0, "1", "stance pre-stimulation of HAM, GLU, HFL"),
+    "k_p": Spec(1.91, 0.0, 100.0, "1/rad", "trunk balance proportional gain"),
+    "theta_ref": Spec(0.105, -0.5, 0.5, "rad", "reference trunk lean, forward positive"),
+    "k_d": Spec(0.25, 0.0, 10.0, "s/rad", "trunk balance derivative gain"),
+    "k_bw": Spec(1.2, 0.0, 20.0, "1/BW", "VAS inhibition by contralateral load (trailing leg)"),
+    "delta_S": Spec(0.25, 0.0, 1.0, "1", "swing-initiation step: HFL up, GLU down (trailing leg)"),
+    "G_HAM": Spec(0.65, 0.0, 100.0, "1/F_max", "HAM positive force feedback gain (swing)"),
+    "G_GLU": Spec(0.4, 0.0, 100.0, "1/F_max", "GLU positive force feedback gain (swing)"),
+    "G_HFL": Spec(0.35, 0.0, 100.0, "1/l_opt", "HFL length feedback gain (swing)"),
+    "l_off_HFL": Spec(0.6, 0.0, 2.0, "l_opt", "HFL length offset"),
+    "G_HAMHFL": Spec(4.0, 0.0, 200.0, "1/l_opt", "HAM length inhibition of HFL (swing)"),
+    "l_off_HAM": Spec(0.85, 0.0, 2.0, "l_opt", "HAM length offset for HFL inhibition"),
+    "k_lean": Spec(1.15, 0.0, 20.0, "1/rad", "swing HFL gain on trunk lean at take-off"),
+}
+REFLEX_NAMES: tuple[str, ...] = tuple(REFLEX)
+#: Index of each reflex parameter in the compiled vector.
+R = {name: i for i, name in enumerate(REFLEX_NAMES)}
+
+#: Pre-stimulation of every muscle outside the stance values S0_VAS and S0_BAL.
+S0 = 0.01
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One model option on an UNCONFIRMED point: default, allowed values or range, meaning."""
+
+    default: Any
+    allowed: tuple[Any, ...] | tuple[float, float]
+    doc: str
+    numeric: bool = False
+
+
+OPTIONS: dict[str, Choice] = {
+    "hfl_length_rectified": Choice(
+        False, (False, True),
+        "rectify the two swing HFL length terms ([x]+); GH10 walks only without (spec 5.6, 11)"),
+    "ta_length_rectified": Choice(
+        True, (False, True), "rectify the TA length feedback [l - l_off]+ (Thatte's wiring)"),
+    "trailing_leg_rule": Choice(
+        "ankle_behind", ("ankle_behind", "touchdown_order"),
+        "which leg is trailing in double support: the one whose ankle is further back "
+        "(robust to contact flicker) or the one that touched down first"),
+    "balance_gating": Choice(
+        "load_fraction", ("load_fraction", "k_bw_load"),
+        "stance balance gate: clip(F_leg/(m_HAT g), 0, 1) or k_bw * F_leg / BW"),
+    "s0_bal_in_gate": Choice(
+        False, (False, True), "put S0_BAL inside the load-gated balance product"),
+    "k_lean_sign": Choice(
+        1.0, (-1.0, 1.0), "+1: forward lean at take-off beyond theta_ref raises HFL (SCONE)",
+        numeric=True),
+    "glu_kp_factor": Choice(
+        0.68, (0.0, 2.0), "factor on k_p in the GLU balance term", numeric=True),
+    "stance_flag_delay_ms": Choice(
+        0.0, (0.0, 50.0), "neural delay of the stance/swing flag [ms]", numeric=True),
+    "load_filter_ms": Choice(
+        0.0, (0.0, 200.0), "low-pass time constant of the leg-load signal [ms], 0 = none",
+        numeric=True),
+    "contra_load_delay_ms": Choice(
+        5.0, (0.0, 50.0), "delay of the contralateral load seen by VAS [ms]", numeric=True),
+    "delay_init": Choice(
+        "zero", ("zero", "first_sample"),
+        "initial content of the delay lines: 0 (Simulink) or the first sensor sample"),
+    "joint_limit_damping_cap": Choice(
+        True, (False, True),
+        "cap the soft-limit damping torque at I_joint |dphi| / dt so one step cannot reverse "
+        "the joint velocity (needed for explicit stepping at 0.5 ms)"),
+    "initial_trunk_pitch_deg": Choice(
+        0.0, (-30.0, 30.0), "trunk pitch of the initial state [deg], forward positive",
+        numeric=True),
+}
+
+# Positions of the options in the compiled option vector (enumerations as small integers).
+O_HFL_RECT, O_TA_RECT, O_TRAILING, O_GATING, O_S0_IN_GATE, O_KLEAN_SIGN, O_GLU_KP, O_STANCE_DELAY, \
+    O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_THETA0 = range(13)
+N_OPTIONS = 13
+
+
+@dataclass(frozen=True)
+class ReflexParams:
+    """A validated reflex parameter set with its model options."""
+
+    reflex: dict[str, float]
+    options: dict[str, Any]
+    name: str = "custom"
+    source: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def reflex_vector(self) -> np.ndarray:
+        """Reflex values in the compiled order (REFLEX_NAMES), float64."""
+        return np.array([self.reflex[n] for n in REFLEX_NAMES], dtype=np.float64)
+
+    def option_vector(self) -> np.ndarray:
+        """Options as floats in the compiled order (enumerations by their index)."""
+        o = self.options
+        v = np.zeros(N_OPTIONS)
+        v[O_HFL_RECT] = float(o["hfl_length_rectified"])
+        v[O_TA_RECT] = float(o["ta_length_rectified"])
+        v[O_TRAILING] = OPTIONS["trailing_leg_rule"].allowed.index(o["trailing_leg_rule"])
+        v[O_GATING] = OPTIONS["balance_gating"].allowed.index(o["balance_gating"])
+        v[O_S0_IN_GATE] = float(o["s0_bal_in_gate"])
+        v[O_KLEAN_SIGN] = float(o["k_lean_sign"])
+        v[O_GLU_KP] = float(o["glu_kp_factor"])
+        v[O_STANCE_DELAY] = float(o["stance_flag_delay_ms"])
+        v[O_LOAD_FILTER] = float(o["load_filter_ms"])
+        v[O_CONTRA_DELAY] = float(o["contra_load_delay_ms"])
+        v[O_DELAY_INIT] = OPTIONS["delay_init"].allowed.index(o["delay_init"])
+        v[O_LIMIT_CAP] = float(o["joint_limit_damping_cap"])
+        v[O_THETA0] = float(o["initial_trunk_pitch_deg"])
+        return v
+
+    def with_values(self, **changes: Any) -> ReflexParams:
+        """A copy with some reflex values or options replaced (validated)."""
+        reflex = dict(self.reflex)
+        options = dict(self.options)
+        for k, val in changes.items():
+            if k in REFLEX:
+                reflex[k] = val
+            elif k in OPTIONS:
+                options[k] = val
+            else:
+                raise ConfigError(f"unknown parameter '{k}'")
+        return from_mapping({"reflex": reflex, "options": options}, name=self.name,
+                            source=self.source)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "reflex": dict(self.reflex), "options": dict(self.options)}
+
+    def to_toml(self, header: str = "") -> str:
+        """TOML text that ``load`` reads back to the same set."""
+        lines = [f"# {line}" for line in header.splitlines()] if header else []
+        lines.append("[reflex]")
+        lines += [f"{k} = {_toml_value(self.reflex[k])}" for k in REFLEX_NAMES]
+        lines.append("")
+        lines.append("[options]")
+        lines += [f"{k} = {_toml_value(self.options[k])}" for k in OPTIONS]
+        return "\n".join(lines) + "\n"
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(float(v))
+
+
+def params_dir() -> Path:
+    """Folder of the shipped parameter sets."""
+    return Path(__file__).resolve().parent / "params"
+
+
+def shipped() -> list[str]:
+    """Names of the shipped parameter sets."""
+    return sorted(p.stem for p in params_dir().glob("*.toml"))
+
+
+def _check_number(table: str, key: str, value: Any, lo: float, hi: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"[{table}] {key} must be a number in [{lo:g}, {hi:g}], got {value!r}")
+    x = float(value)
+    if not math.isfinite(x) or x < lo or x > hi:
+        raise ConfigError(f"[{table}] {key} = {value!r} is outside its allowed range "
+                          f"[{lo:g}, {hi:g}]")
+    return x
+
+
+def from_mapping(data: dict[str, Any], name: str = "custom", source: str = "") -> ReflexParams:
+    """Validate a parsed mapping (as from TOML) into a ReflexParams.
+
+    Missing reflex values default to Table I, missing options to their documented defaults.
+    Unknown tables or names, wrong types, NaN and out-of-range values raise ConfigError.
+    """
+    where = f"{source}: " if source else ""
+    unknown_tables = set(data) - {"reflex", "options", "meta"}
+    if unknown_tables:
+        raise ConfigError(f"{where}unknown table(s) {sorted(unknown_tables)}; "
+                          "allowed: [reflex], [options], [meta]")
+    reflex_in = data.get("reflex", {})
+    options_in = data.get("options", {})
+    if not isinstance(reflex_in, dict) or not isinstance(options_in, dict):
+        raise ConfigError(f"{where}[reflex] and [options] must be tables")
+    reflex: dict[str, float] = {}
+    for key in reflex_in:
+        if key not in REFLEX:
+            raise ConfigError(f"{where}unknown reflex parameter '{key}'; known: "
+                              f"{', '.join(REFLEX_NAMES)}")
+    for key, spec in REFLEX.items():
+        try:
+            reflex[key] = _check_number("reflex", key, reflex_in.get(key, spec.value),
+                                        spec.lo, spec.hi)
+        except ConfigError as e:
+            raise ConfigError(f"{where}{e}") from None
+    options: dict[str, Any] = {}
+    for key in options_in:
+        if key not in OPTIONS:
+            raise ConfigError(f"{where}unknown option '{key}'; known: {', '.join(OPTIONS)}")
+    for key, ch in OPTIONS.items():
+        val = options_in.get(key, ch.default)
+        if key == "k_lean_sign":
+            if isinstance(val, bool) or val not in (-1, 1):
+                raise ConfigError(f"{where}[options] k_lean_sign must be -1 or 1, got {val!r}")
+            options[key] = float(val)
+        elif ch.numeric:
+            lo, hi = ch.allowed
+            try:
+                options[key] = _check_number("options", key, val, lo, hi)
+            except ConfigError as e:
+                raise ConfigError(f"{where}{e}") from None
+        else:
+            if val not in ch.allowed or type(val) is not type(ch.default):
+                allowed = ", ".join(_toml_value(a) for a in ch.allowed)
+                raise ConfigError(f"{where}[options] {key} = {val!r} is not one of: {allowed}")
+            options[key] = val
+    meta = data.get("meta", {})
+    return ReflexParams(reflex=reflex, options=options, name=name, source=source,
+                        meta=dict(meta) if isinstance(meta, dict) else {})
+
+
+def load(name_or_path: str | Path) -> ReflexParams:
+    """Load a shipped set by name (``gh2010``, ``default``, ...) or a TOML file by path."""
+    text_name = str(name_or_path)
+    path = params_dir() / f"{text_name}.toml"
+    name = text_name
+    if not path.is_file():
+        path = Path(text_name)
+        name = path.stem
+        if not path.is_file():
+            raise ConfigError(f"parameter set '{text_name}' not found: not a shipped set "
+                              f"({', '.join(shipped())}) and no such file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: malformed TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: cannot read: {e}") from None
+    return from_mapping(data, name=name, source=str(path))
+
+
+def table1() -> ReflexParams:
+    """GH10 Table I values with the default options (not read from a file)."""
+    return from_mapping({}, name="gh2010")

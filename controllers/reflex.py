@@ -1,0 +1,289 @@
+"""Geyer & Herr (2010) reflex laws with neural delays, as a compiled step function.
+
+The controller reads only the observation vector (``geyer_env.observation``) and its own state:
+ring buffers of past sensor samples (one per delayed signal and leg) and the gait state
+(stance flags, take-off trunk angle, touchdown times, filtered loads). The same function runs
+inside the fast simulation kernel and behind :class:`ReflexPolicy`, the Gymnasium policy.
+
+Delays (GH10 round-trip values): 20 ms for the ankle muscles' signals (F_SOL, F_GAS, l_TA),
+10 ms for the knee (F_VAS, knee angle and rate), 5 ms for the hip and trunk (F_HAM, F_GLU,
+l_HFL, l_HAM, theta, dtheta, leg load). A delay of n = round(delay/dt) steps returns at step k
+the sample written at step k - n. Ground-force signals already arrive one step late (the
+contact solve of a step is known after it), so their buffers hold one step less and their total
+delay is exactly the nominal one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from geyer_env import observation as ob
+from geyer_env.controllers import params as pr
+from geyer_env.muscles import GAS, GLU, HAM, HFL, SOL, TA, VAS
+
+# Delayed signals per leg (rows of the ring buffer).
+D_F_SOL, D_F_GAS, D_L_TA, D_F_VAS, D_PHI_K, D_DPHI_K, D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, \
+    D_THETA, D_DTHETA, D_LOAD, D_GRF, D_STANCE = range(15)
+N_SIGNALS = 15
+
+# Gait state vector (float64).
+G_STANCE = 0        # 2: delayed stance flags used by the reflexes (right, left)
+G_TRAILING = 2      # 2: 1 for the trailing leg in double support (the DS_i of the laws)
+G_THETA_TO = 4      # 2: trunk pitch latched at the leg's last take-off [rad]
+G_TD_TIME = 6       # 2: time of the leg's last touchdown [s]
+G_LOAD_FILT = 8     # 2: low-pass filtered vertical load [BW]
+G_HEAD = 10         # ring-buffer write position
+G_STARTED = 11      # 0 before the first step
+G_TIME = 12         # controller time [s]
+G_TOUCHDOWNS = 13   # 2: number of touchdowns per leg (debounced: after >= 50 ms of swing)
+G_SWING_START = 15  # 2: time the leg last left the ground [s]
+N_GAIT = 17
+
+#: Vertical load (N) above which a foot counts as on the ground.
+CONTACT_THRESHOLD_N = 1.0
+#: Minimum swing time for a touchdown to count as a new step (ignores contact flicker) [s].
+MIN_SWING_FOR_STEP_S = 0.05
+
+
+def delay_steps(dt: float, options: np.ndarray) -> np.ndarray:
+    """Ring-buffer lag (in steps) of each delayed signal for time step ``dt`` [s]."""
+    long_n = round(0.020 / dt)
+    mid_n = round(0.010 / dt)
+    short_n = round(0.005 / dt)
+    n = np.zeros(N_SIGNALS, dtype=np.int64)
+    n[[D_F_SOL, D_F_GAS, D_L_TA]] = long_n
+    n[[D_F_VAS, D_PHI_K, D_DPHI_K]] = mid_n
+    n[[D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, D_THETA, D_DTHETA]] = short_n
+    # Ground-force signals arrive one step late already.
+    n[D_LOAD] = max(short_n - 1, 0)
+    n[D_GRF] = max(round(options[pr.O_CONTRA_DELAY] * 1e-3 / dt) - 1, 0)
+    n[D_STANCE] = max(round(options[pr.O_STANCE_DELAY] * 1e-3 / dt) - 1, 0)
+    return n
+
+
+def new_state(dt: float, options: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fresh controller state: (delay steps, ring buffer (2, N_SIGNALS, L), gait state)."""
+    n = delay_steps(dt, options)
+    buf = np.zeros((2, N_SIGNALS, int(n.max()) + 1))
+    gait = np.zeros(N_GAIT)
+    return n, buf, gait
+
+
+@njit(cache=True)
+def _pos(x: float) -> float:
+    return x if x > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _clip_stim(x: float) -> float:
+    if x < 0.01:
+        return 0.01
+    if x > 1.0:
+        return 1.0
+    return x
+
+
+@njit(cache=True)
+def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.ndarray,
+                bw_over_hat_weight: float, bw: float, n: np.ndarray, buf: np.ndarray,
+                gait: np.ndarray, stim: np.ndarray) -> None:
+    """One controller step: push sensors, update the gait state, write 14 stimulations.
+
+    ``obs``: observation vector (see geyer_env.observation); ``t``: time [s]; ``rp``: reflex
+    parameters in REFLEX_NAMES order; ``ro``: option vector; ``bw_over_hat_weight``: body
+    weight / HAT weight; ``bw``: body weight [N]. ``stim`` receives S in [0.01, 1].
+    """
+    L = buf.shape[2]
+    head = int(gait[G_HEAD])
+    s0 = 0.01
+    contact_bw = CONTACT_THRESHOLD_N / bw
+
+    # -- 1. sensor samples of this step, per leg --------------------------------------------
+    for leg in range(2):
+        o = leg * 7
+        load = obs[ob.LOAD + leg]
+        if ro[pr.O_LOAD_FILTER] > 0.0:
+            if gait[G_STARTED] == 0.0:
+                gait[G_LOAD_FILT + leg] = load
+            else:
+                gait[G_LOAD_FILT + leg] += dt / (ro[pr.O_LOAD_FILTER] * 1e-3) * (
+                    load - gait[G_LOAD_FILT + leg])
+            load = gait[G_LOAD_FILT + leg]
+        b = buf[leg]
+        b[D_F_SOL, head] = obs[ob.F + o + SOL]
+        b[D_F_GAS, head] = obs[ob.F + o + GAS]
+        b[D_L_TA, head] = obs[ob.L + o + TA]
+        b[D_F_VAS, head] = obs[ob.F + o + VAS]
+        b[D_PHI_K, head] = obs[ob.PHI + 3 * leg + 1]
+        b[D_DPHI_K, head] = obs[ob.DPHI + 3 * leg + 1]
+        b[D_F_HAM, head] = obs[ob.F + o + HAM]
+        b[D_F_GLU, head] = obs[ob.F + o + GLU]
+        b[D_L_HFL, head] = obs[ob.L + o + HFL]
+        b[D_L_HAM, head] = obs[ob.L + o + HAM]
+        b[D_THETA, head] = obs[ob.THETA]
+        b[D_DTHETA, head] = obs[ob.DTHETA]
+        b[D_LOAD, head] = load
+        b[D_GRF, head] = obs[ob.GRF + leg]
+        b[D_STANCE, head] = 1.0 if obs[ob.LOAD + leg] > contact_bw else 0.0
+        if gait[G_STARTED] == 0.0 and ro[pr.O_DELAY_INIT] == 1.0:
+            for k in range(N_SIGNALS):
+                for j in range(L):
+                    b[k, j] = b[k, head]
+
+    # delayed value of signal k of a leg
+    def delayed(leg: int, k: int) -> float:
+        return buf[leg, k, (head - n[k]) % L]
+
+    # -- 2. gait state: stance, take-off latch, touchdowns, trailing leg ----------------------
+    for leg in range(2):
+        now = delayed(leg, D_STANCE)
+        if gait[G_STARTED] == 0.0:
+            gait[G_STANCE + leg] = now
+            gait[G_THETA_TO + leg] = obs[ob.THETA]
+            gait[G_TD_TIME + leg] = -1.0 if now > 0.5 else -2.0
+            gait[G_SWING_START + leg] = -1.0
+        before = gait[G_STANCE + leg]
+        if before > 0.5 and now < 0.5:  # take-off
+            gait[G_THETA_TO + leg] = delayed(leg, D_THETA)
+            gait[G_SWING_START + leg] = t
+        elif before < 0.5 and now > 0.5:  # touchdown
+            gait[G_TD_TIME + leg] = t
+            if t - gait[G_SWING_START + leg] >= MIN_SWING_FOR_STEP_S:
+                gait[G_TOUCHDOWNS + leg] += 1.0
+        gait[G_STANCE + leg] = now
+    ds = gait[G_STANCE] > 0.5 and gait[G_STANCE + 1] > 0.5
+    gait[G_TRAILING] = 0.0
+    gait[G_TRAILING + 1] = 0.0
+    if ds:
+        if ro[pr.O_TRAILING] == 0.0:  # ankle_behind
+            trailing = 0 if obs[ob.ANKLE_X] < obs[ob.ANKLE_X + 1] else 1
+        else:  # touchdown_order: the leg that touched down first
+            trailing = 0 if gait[G_TD_TIME] < gait[G_TD_TIME + 1] else 1
+        gait[G_TRAILING + trailing] = 1.0
+
+    # -- 3. reflex laws ---------------------------------------------------------------------
+    G_SOL = rp[0]
+    G_TA = rp[1]
+    l_off_TA = rp[2]
+    G_SOLTA = rp[3]
+    G_GAS = rp[4]
+    S0_VAS = rp[5]
+    G_VAS = rp[6]
+    k_phi = rp[7]
+    phi_k_off = rp[8]
+    S0_BAL = rp[9]
+    k_p = rp[10]
+    theta_ref = rp[11]
+    k_d = rp[12]
+    k_bw = rp[13]
+    delta_S = rp[14]
+    G_HAM = rp[15]
+    G_GLU = rp[16]
+    G_HFL = rp[17]
+    l_off_HFL = rp[18]
+    G_HAMHFL = rp[19]
+    l_off_HAM = rp[20]
+    k_lean = rp[21]
+
+    for leg in range(2):
+        o = leg * 7
+        ta_len = delayed(leg, D_L_TA) - l_off_TA
+        if ro[pr.O_TA_RECT] == 1.0:
+            ta_len = _pos(ta_len)
+        ta_lfb = G_TA * ta_len
+        if gait[G_STANCE + leg] > 0.5:
+            dsi = gait[G_TRAILING + leg]
+            f_sol = delayed(leg, D_F_SOL)
+            stim[o + SOL] = s0 + G_SOL * f_sol
+            stim[o + TA] = s0 + ta_lfb - G_SOLTA * f_sol
+            stim[o + GAS] = s0 + G_GAS * delayed(leg, D_F_GAS)
+            phi_k = delayed(leg, D_PHI_K)
+            dphi = 0.0
+            if phi_k > phi_k_off and delayed(leg, D_DPHI_K) > 0.0:
+                dphi = phi_k - phi_k_off
+            f_contra = delayed(1 - leg, D_GRF)
+            stim[o + VAS] = (S0_VAS + G_VAS * delayed(leg, D_F_VAS) - k_phi * dphi
+                             - k_bw * f_contra * dsi)
+            # trunk balance, gated by this leg's load
+            load = delayed(leg, D_LOAD)
+            if ro[pr.O_GATING] == 0.0:
+                gate = load * bw_over_hat_weight
+                gate = 0.0 if gate < 0.0 else (1.0 if gate > 1.0 else gate)
+            else:
+                gate = k_bw * load
+            err = delayed(leg, D_THETA) - theta_ref
+            rate = delayed(leg, D_DTHETA)
+            pd_ham = _pos(k_p * err + k_d * rate)
+            pd_glu = _pos(ro[pr.O_GLU_KP] * k_p * err + k_d * rate)
+            pd_hfl = _pos(-k_p * err - k_d * rate)
+            if ro[pr.O_S0_IN_GATE] == 1.0:
+                ham = (S0_BAL + pd_ham) * gate
+                glu = (S0_BAL + pd_glu) * gate
+                hfl = (S0_BAL + pd_hfl) * gate
+            else:
+                ham = S0_BAL + pd_ham * gate
+                glu = S0_BAL + pd_glu * gate
+                hfl = S0_BAL + pd_hfl * gate
+            stim[o + HAM] = ham
+            stim[o + GLU] = glu - delta_S * dsi
+            stim[o + HFL] = hfl + delta_S * dsi
+        else:
+            stim[o + SOL] = s0
+            stim[o + GAS] = s0
+            stim[o + VAS] = s0
+            stim[o + TA] = s0 + ta_lfb
+            hfl_len = delayed(leg, D_L_HFL) - l_off_HFL
+            ham_len = delayed(leg, D_L_HAM) - l_off_HAM
+            if ro[pr.O_HFL_RECT] == 1.0:
+                hfl_len = _pos(hfl_len)
+                ham_len = _pos(ham_len)
+            lean = ro[pr.O_KLEAN_SIGN] * k_lean * (gait[G_THETA_TO + leg] - theta_ref)
+            stim[o + HFL] = s0 + lean + G_HFL * hfl_len - G_HAMHFL * ham_len
+            stim[o + GLU] = s0 + G_GLU * delayed(leg, D_F_GLU)
+            stim[o + HAM] = s0 + G_HAM * delayed(leg, D_F_HAM)
+        for m in range(7):
+            stim[o + m] = _clip_stim(stim[o + m])
+
+    gait[G_HEAD] = (head + 1) % L
+    gait[G_STARTED] = 1.0
+    gait[G_TIME] = t + dt
+
+
+class ReflexPolicy:
+    """The GH10 reflex controller as a policy on the Gymnasium observation.
+
+    ``policy(obs)`` returns the 14 stimulations for the current step and advances the
+    controller's delay lines by one time step, so call it exactly once per environment step
+    (frame_skip 1). Driving ``geyer_env/Walker-v0`` with it reproduces the fast simulation path
+    exactly.
+    """
+
+    def __init__(self, params: pr.ReflexParams, dt: float, body_weight: float,
+                 hat_weight: float) -> None:
+        self.params = params
+        self.dt = float(dt)
+        self.rp = params.reflex_vector()
+        self.ro = params.option_vector()
+        self.bw = float(body_weight)
+        self.bw_over_hat = float(body_weight / hat_weight)
+        self.reset()
+
+    def reset(self) -> None:
+        """Empty the delay lines and forget the gait state (start of an episode)."""
+        self.n, self.buf, self.gait = new_state(self.dt, self.ro)
+        self.t = 0.0
+        self.step_index = 0
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        stim = np.empty(14)
+        t = self.step_index * self.dt
+        reflex_step(np.ascontiguousarray(obs, dtype=np.float64), t, self.dt, self.rp, self.ro,
+                    self.bw_over_hat, self.bw, self.n, self.buf, self.gait, stim)
+        self.step_index += 1
+        return stim
+
+
+__all__ = ["ReflexPolicy", "reflex_step", "new_state", "delay_steps", "math"]

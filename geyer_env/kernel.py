@@ -1,0 +1,269 @@
+"""The per-step simulation kernel: sensors -> muscles -> torques -> reflexes -> state update.
+
+Compiled with numba. Two entry points share every line of physics:
+
+* :func:`sense` turns the MuJoCo state and the muscle states into the observation vector and the
+  auxiliary outputs (forces, GRF, COM, ...) and checks for a fall;
+* :func:`act` applies muscle and joint-limit torques (exactly once per step, overwriting
+  ``qfrc_applied``), computes the stimulations (reflex controller, or given ones) and advances
+  activation and CE length by one explicit Euler step.
+
+:func:`run_steps` loops ``mj_step1 -> sense -> act -> mj_step2`` entirely in compiled code,
+calling MuJoCo's C functions through their addresses; the Gymnasium environment calls the same
+``sense``/``act`` between MuJoCo's Python bindings.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+
+import mujoco
+import numba.experimental.function_type  # noqa: F401  (registers WrapperAddressProtocol typing)
+import numpy as np
+from numba import njit, types
+
+from geyer_env import observation as ob
+from geyer_env.controllers.reflex import (
+    G_STANCE,
+    G_THETA_TO,
+    G_TRAILING,
+    reflex_step,
+)
+from geyer_env.fitness import step_reward
+from geyer_env.joint_limits import soft_limit_torque
+from geyer_env.model import I_COM, I_COMVEL, I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
+from geyer_env.muscles import P_FMAX, P_LOPT, P_TAU_ACT, P_TAU_DEACT, ce_velocity, mtu_geometry
+
+# ---- auxiliary output vector -------------------------------------------------------------------
+A_STIM = 0        # 14 stimulation S
+A_ACT = 14        # 14 activation A
+A_FMTU = 28       # 14 F_MTU [N]
+A_LCE = 42        # 14 l_CE [m]
+A_VCE = 56        # 14 v_CE [m/s], lengthening positive
+A_LMTU = 70       # 14 l_MTU [m]
+A_TAU_M = 84      # 6 muscle torque per joint (ankle, knee, hip; right then left) [N m], Geyer sign
+A_TAU_LIM = 90    # 6 soft-limit torque per joint [N m], Geyer sign
+A_GRF = 96        # 8 (x, z) force of the floor on heel_r, ball_r, heel_l, ball_l [N]
+A_COM = 104       # 4 COM x, z [m], vx, vz [m/s]
+A_HIP = 108       # 4 hip (HAT origin) x, z [m], vx, vz [m/s]
+A_CONTACT = 112   # 2 foot on the ground (vertical load > 1 N), right, left
+A_STANCE = 114    # 2 stance flag used by the reflexes (after its delay)
+A_TRAILING = 116  # 2 trailing leg in double support (DS_i)
+A_THETA_TO = 118  # 2 trunk pitch latched at take-off [rad]
+A_REWARD = 120    # reward of this step
+A_R_ALIVE = 121
+A_R_SPEED = 122
+A_R_EFFORT = 123
+A_EFFORT = 124    # mean F_MTU/F_max over the 14 muscles
+A_DONE = 125      # 0 = running, else a FALL_REASONS index
+N_AUX = 126
+
+FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration")
+# termination vector layout
+TERM_MIN_HIP_Z, TERM_MAX_THETA, TERM_MIN_POINT_Z = range(3)
+DEFAULT_TERMINATION = np.array([0.6, 1.0, -0.1])
+
+CONTACT_N = 1.0
+
+
+@njit(cache=True)
+def sense(qpos, qvel, sensordata, xpos, site_xpos, idx, mus, geometry, l_mtu_ref, mstate, bw,
+          term, obs, aux, moment) -> None:
+    """Fill ``obs`` and the sensing part of ``aux`` from the current state; set aux[A_DONE]."""
+    lm = np.empty(7)
+    for leg in range(2):
+        for j in range(3):
+            q = qpos[idx[I_QPOS + 3 + 3 * leg + j]]
+            v = qvel[idx[I_DOF + 3 + 3 * leg + j]]
+            if j == 0:
+                obs[ob.PHI + 3 * leg] = 0.5 * math.pi + q
+                obs[ob.DPHI + 3 * leg] = v
+            elif j == 1:
+                obs[ob.PHI + 3 * leg + 1] = math.pi - q
+                obs[ob.DPHI + 3 * leg + 1] = -v
+            else:
+                obs[ob.PHI + 3 * leg + 2] = math.pi + q
+                obs[ob.DPHI + 3 * leg + 2] = v
+    obs[ob.THETA] = qpos[idx[I_QPOS + 2]]
+    obs[ob.DTHETA] = qvel[idx[I_DOF + 2]]
+
+    effort = 0.0
+    for leg in range(2):
+        mtu_geometry(obs[ob.PHI + 3 * leg:ob.PHI + 3 * leg + 3], geometry, l_mtu_ref, lm,
+                     moment[leg])
+        for m in range(7):
+            i = 7 * leg + m
+            l_ce = mstate[1, i]
+            v_ce, f_mtu = ce_velocity(mstate[0, i], l_ce, lm[m], mus, i)
+            l_opt = mus[P_LOPT, i]
+            f_norm = f_mtu / mus[P_FMAX, i]
+            obs[ob.F + i] = f_norm
+            obs[ob.L + i] = l_ce / l_opt
+            obs[ob.V + i] = v_ce / l_opt
+            aux[A_ACT + i] = mstate[0, i]
+            aux[A_FMTU + i] = f_mtu
+            aux[A_LCE + i] = l_ce
+            aux[A_VCE + i] = v_ce
+            aux[A_LMTU + i] = lm[m]
+            effort += f_norm
+    aux[A_EFFORT] = effort / 14.0
+
+    for leg in range(2):
+        fx = 0.0
+        fz = 0.0
+        for p in range(2):
+            a = idx[I_GRF + 2 * leg + p]
+            aux[A_GRF + 4 * leg + 2 * p] = sensordata[a]
+            aux[A_GRF + 4 * leg + 2 * p + 1] = sensordata[a + 2]
+            fx += sensordata[a]
+            fz += sensordata[a + 2]
+        obs[ob.LOAD + leg] = fz / bw
+        obs[ob.GRF + leg] = math.sqrt(fx * fx + fz * fz) / bw
+        aux[A_CONTACT + leg] = 1.0 if fz > CONTACT_N else 0.0
+        obs[ob.ANKLE_X + leg] = xpos[idx[I_FOOT + leg], 0] - xpos[idx[I_HAT], 0]
+
+    c = idx[I_COM]
+    cv = idx[I_COMVEL]
+    aux[A_COM] = sensordata[c]
+    aux[A_COM + 1] = sensordata[c + 2]
+    aux[A_COM + 2] = sensordata[cv]
+    aux[A_COM + 3] = sensordata[cv + 2]
+    aux[A_HIP] = qpos[idx[I_QPOS]]
+    aux[A_HIP + 1] = qpos[idx[I_QPOS + 1]]
+    aux[A_HIP + 2] = qvel[idx[I_DOF]]
+    aux[A_HIP + 3] = qvel[idx[I_DOF + 1]]
+
+    # termination
+    code = 0
+    finite = True
+    for k in range(qpos.shape[0]):
+        if not (math.isfinite(qpos[k]) and math.isfinite(qvel[k])):
+            finite = False
+    for i in range(14):
+        if not (math.isfinite(mstate[0, i]) and math.isfinite(mstate[1, i])):
+            finite = False
+    if not finite:
+        code = 3
+    elif aux[A_HIP + 1] < term[0]:
+        code = 1
+    elif abs(obs[ob.THETA]) > term[1]:
+        code = 2
+    else:
+        for p in range(4):
+            if site_xpos[idx[I_SITE + p], 2] < term[2]:
+                code = 4
+    aux[A_DONE] = code
+
+
+@njit(cache=True)
+def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
+        dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task) -> None:
+    """Apply torques, compute stimulations, advance muscle states, score the step."""
+    for k in range(qfrc.shape[0]):
+        qfrc[k] = 0.0
+    for leg in range(2):
+        for j in range(3):
+            tau_m = 0.0
+            for m in range(7):
+                tau_m += moment[leg, m, j] * aux[A_FMTU + 7 * leg + m]
+            tau_l = soft_limit_torque(obs[ob.PHI + 3 * leg + j], obs[ob.DPHI + 3 * leg + j],
+                                      limits[j, 0], limits[j, 1], joint_inertia[j], dt,
+                                      limit_cap)
+            aux[A_TAU_M + 3 * leg + j] = tau_m
+            aux[A_TAU_LIM + 3 * leg + j] = tau_l
+            sign = -1.0 if j == 1 else 1.0
+            qfrc[idx[I_DOF + 3 + 3 * leg + j]] = sign * (tau_m + tau_l)
+
+    stim = aux[A_STIM:A_STIM + 14]
+    if use_reflex:
+        reflex_step(obs, t, dt, rp, ro, bw_over_hat, bw, dsteps, buf, gait, stim)
+        for leg in range(2):
+            aux[A_STANCE + leg] = gait[G_STANCE + leg]
+            aux[A_TRAILING + leg] = gait[G_TRAILING + leg]
+            aux[A_THETA_TO + leg] = gait[G_THETA_TO + leg]
+    else:
+        for i in range(14):
+            s = stim_in[i]
+            stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
+
+    for i in range(14):
+        a = mstate[0, i]
+        tau = mus[P_TAU_ACT, i] if stim[i] > a else mus[P_TAU_DEACT, i]
+        mstate[0, i] = a + dt * (stim[i] - a) / tau
+        mstate[1, i] = mstate[1, i] + dt * aux[A_VCE + i]
+
+    r, alive, speed, effort = step_reward(aux[A_HIP + 2], aux[A_EFFORT], dt, task)
+    aux[A_REWARD] = r
+    aux[A_R_ALIVE] = alive
+    aux[A_R_SPEED] = speed
+    aux[A_R_EFFORT] = effort
+
+
+# ---- MuJoCo C functions called from compiled code -----------------------------------------------
+_LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__),
+                                f"libmujoco.so.{mujoco.__version__}"))
+
+
+class _MjFunction(types.WrapperAddressProtocol):
+    """A MuJoCo C function ``void f(const mjModel*, mjData*)`` as a numba first-class function.
+
+    Passing the address at run time (rather than as a compiled-in constant) keeps the compiled
+    loop cacheable across processes.
+    """
+
+    def __init__(self, name: str) -> None:
+        self._addr = ctypes.cast(getattr(_LIB, name), ctypes.c_void_p).value
+
+    def __wrapper_address__(self) -> int:
+        return self._addr
+
+    def signature(self):
+        return types.void(types.intp, types.intp)
+
+
+MJ_STEP1 = _MjFunction("mj_step1")
+MJ_STEP2 = _MjFunction("mj_step2")
+
+
+@njit(cache=True)
+def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordata, xpos,
+              site_xpos, qfrc, idx, mus, geometry, l_mtu_ref, mstate, bw, bw_over_hat, rp, ro,
+              dsteps, buf, gait, joint_inertia, limits, limit_cap, task, term, obs, aux, moment,
+              rec, rec_every, grf_full):
+    """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
+
+    Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
+    ``(k - k0) // rec_every``) and the vertical GRF per foot of every step into ``grf_full``,
+    when those arrays are non-empty. Returns (steps done, fall code, sum of rewards).
+    """
+    no_stim = np.zeros(14)
+    total = 0.0
+    n_obs = obs.shape[0]
+    n_aux = aux.shape[0]
+    nq = qpos.shape[0]
+    nv = qvel.shape[0]
+    for s in range(n_steps):
+        k = k0 + s
+        t = k * dt
+        step1(m_ptr, d_ptr)
+        sense(qpos, qvel, sensordata, xpos, site_xpos, idx, mus, geometry, l_mtu_ref, mstate, bw,
+              term, obs, aux, moment)
+        if aux[A_DONE] != 0.0:
+            return s, int(aux[A_DONE]), total
+        act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,
+            dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task)
+        total += aux[A_REWARD]
+        if grf_full.shape[0] > 0:
+            grf_full[s, 0] = obs[ob.LOAD]
+            grf_full[s, 1] = obs[ob.LOAD + 1]
+        if rec.shape[0] > 0 and s % rec_every == 0:
+            row = rec[s // rec_every]
+            row[0] = t
+            row[1:1 + n_obs] = obs
+            row[1 + n_obs:1 + n_obs + n_aux] = aux
+            row[1 + n_obs + n_aux:1 + n_obs + n_aux + nq] = qpos
+            row[1 + n_obs + n_aux + nq:1 + n_obs + n_aux + nq + nv] = qvel
+        step2(m_ptr, d_ptr)
+    return n_steps, 0, total

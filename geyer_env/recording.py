@@ -1,0 +1,33 @@
+"""Names and units of the recorded time series, and writing it to disk."""
+
+from __future__ import annotations
+
+from geyer_env.muscles import JOINTS, LEGS, muscle_labels
+
+#: Contact points in the order of the GRF columns.
+POINTS = ("heel_r", "ball_r", "heel_l", "ball_l")
+
+
+def aux_names() -> list[str]:
+    """Column names of the kernel's auxiliary vector (kernel.A_* layout), with units."""
+    mus = muscle_labels()
+    joints = [f"{j}_{leg}" for leg in LEGS for j in JOINTS]
+    out: list[str] = []
+    out += [f"S_{m}" for m in mus]
+    out += [f"A_{m}" for m in mus]
+    out += [f"F_MTU_{m}_N" for m in mus]
+    out += [f"l_CE_{m}_m" for m in mus]
+    out += [f"v_CE_{m}_m_s" for m in mus]
+    out += [f"l_MTU_{m}_m" for m in mus]
+    out += [f"tau_muscle_{j}_Nm" for j in joints]
+    out += [f"tau_limit_{j}_Nm" for j in joints]
+    for p in POINTS:
+        out += [f"grf_{p}_x_N", f"grf_{p}_z_N"]
+    out += ["com_x_m", "com_z_m", "com_vx_m_s", "com_vz_m_s"]
+    out += ["hip_x_m", "hip_z_m", "hip_vx_m_s", "hip_vz_m_s"]
+    out += [f"contact_{leg}" for leg in LEGS]
+    out += [f"stance_{leg}" for leg in LEGS]
+    out += [f"trailing_{leg}" for leg in LEGS]
+    out += [f"theta_TO_{leg}_rad" for leg in LEGS]
+    out += ["reward", "reward_alive", "penalty_speed", "penalty_effort", "effort", "fall_code"]
+    return out

@@ -1,0 +1,168 @@
+"""Fast simulation of the reflex-controlled walker (the compiled path).
+
+    sim = Simulation("default")
+    result = sim.run(duration=10.0, record=True)
+
+Each :meth:`Simulation.run` starts from the GH10 initial state with fresh muscle, delay-line and
+gait states, so the same inputs always give the same numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from geyer_env import kernel as kn
+from geyer_env import observation as ob
+from geyer_env.controllers import params as pr
+from geyer_env.controllers import reflex
+from geyer_env.errors import ConfigError
+from geyer_env.fitness import Task
+from geyer_env.joint_limits import LIMITS
+from geyer_env.model import I_QPOS, Biped, initial_state, load_biped
+from geyer_env.muscles import (
+    GEOMETRY,
+    L_MTU_REF,
+    P_LSLACK,
+    default_muscle_params,
+    mtu_geometry,
+)
+
+
+@dataclass
+class Result:
+    """Outcome of one run. ``records`` has one row per recorded step (see ``columns``)."""
+
+    steps: int
+    dt: float
+    fell: bool
+    fall_reason: str
+    episode_return: float
+    records: np.ndarray
+    columns: list[str]
+    load_full: np.ndarray = field(repr=False)  # (steps, 2) vertical GRF per foot [BW], every step
+    record_every: int = 1
+
+    @property
+    def time_alive(self) -> float:
+        return self.steps * self.dt
+
+    def column(self, name: str) -> np.ndarray:
+        return self.records[:, self.columns.index(name)]
+
+
+def record_columns(biped: Biped) -> list[str]:
+    """Names of the recorded columns, in the order of ``kernel.run_steps``' rows."""
+    from geyer_env.recording import aux_names
+
+    m = biped.model
+    qnames = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+    return (["time"] + [f"obs_{n}" for n in ob.names()] + aux_names()
+            + [f"qpos_{n}" for n in qnames] + [f"qvel_{n}" for n in qnames])
+
+
+class Simulation:
+    """The GH10 walker driven by its reflex controller, stepped in compiled code."""
+
+    def __init__(self, params: pr.ReflexParams | str = "default", timestep: float | None = None,
+                 task: Task | None = None, termination: np.ndarray | None = None) -> None:
+        self.params = pr.load(params) if isinstance(params, str) else params
+        if timestep is not None and not (1e-5 <= timestep <= 2e-3):
+            raise ConfigError(f"timestep = {timestep} s is outside its allowed range "
+                              "[1e-05, 0.002]")
+        self.biped = load_biped(timestep)
+        self.model = self.biped.model
+        self.data = mujoco.MjData(self.model)
+        self.task = task or Task()
+        self.term = (kn.DEFAULT_TERMINATION if termination is None else termination).copy()
+        self.mus = default_muscle_params()
+        self.geometry = GEOMETRY.copy()
+        self.l_mtu_ref = L_MTU_REF.copy()
+        self.limits = LIMITS.copy()
+        self.columns = record_columns(self.biped)
+        self.reset()
+
+    @property
+    def dt(self) -> float:
+        return self.biped.dt
+
+    def reset(self) -> None:
+        """GH10 initial state; A = 0.01, tendons exactly slack, empty delay lines."""
+        self.rp = self.params.reflex_vector()
+        self.ro = self.params.option_vector()
+        initial_state(self.biped, self.data,
+                      trunk_pitch_deg=self.params.options["initial_trunk_pitch_deg"])
+        self.mstate = initial_muscle_state(self.biped, self.data, self.mus, self.geometry,
+                                           self.l_mtu_ref)
+        self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro)
+        self.obs = np.zeros(ob.SIZE)
+        self.aux = np.zeros(kn.N_AUX)
+        self.moment = np.zeros((2, 7, 3))
+        self.k = 0
+
+    def run(self, duration: float, record: bool = False, record_every: int = 1,
+            progress: Callable[[float], None] | None = None, chunk_s: float = 1.0) -> Result:
+        """Simulate up to ``duration`` seconds from the initial state (stops at a fall).
+
+        ``record``: keep a row every ``record_every`` steps; ``progress(t)`` is called between
+        chunks of ``chunk_s`` simulated seconds.
+        """
+        if not np.isfinite(duration) or duration <= 0:
+            raise ConfigError(f"duration = {duration} s must be a positive number of seconds")
+        if record_every < 1:
+            raise ConfigError(f"record_every = {record_every} must be >= 1")
+        self.reset()
+        b, m, d = self.biped, self.model, self.data
+        n_total = int(round(duration / self.dt))
+        n_rec = (n_total + record_every - 1) // record_every if record else 0
+        rec = np.zeros((n_rec, len(self.columns)))
+        load_full = np.zeros((n_total if record else 0, 2))
+        chunk = max(record_every, int(round(chunk_s / self.dt)) // record_every * record_every)
+        total = 0.0
+        code = 0
+        done = 0
+        limit_cap = bool(self.params.options["joint_limit_damping_cap"])
+        while done < n_total and code == 0:
+            n = min(chunk, n_total - done)
+            rec_view = rec[done // record_every:] if record else rec
+            grf_view = load_full[done:] if record else load_full
+            steps, code, ret = kn.run_steps(
+                kn.MJ_STEP1, kn.MJ_STEP2, m._address, d._address, n, done, self.dt,
+                d.qpos, d.qvel, d.sensordata, d.xpos, d.site_xpos, d.qfrc_applied, b.index,
+                self.mus, self.geometry, self.l_mtu_ref, self.mstate, b.body_weight,
+                b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
+                self.gait, b.joint_inertia, self.limits, limit_cap, self.task.vector(),
+                self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view)
+            done += steps
+            total += ret
+            if progress is not None:
+                progress(done * self.dt)
+        self.k = done
+        if record:
+            rec = rec[: (done + record_every - 1) // record_every]
+            load_full = load_full[:done]
+        return Result(steps=done, dt=self.dt, fell=code != 0, fall_reason=kn.FALL_REASONS[code],
+                      episode_return=total, records=rec, columns=self.columns,
+                      load_full=load_full, record_every=record_every)
+
+
+def initial_muscle_state(biped: Biped, data: mujoco.MjData, mus: np.ndarray,
+                         geometry: np.ndarray, l_mtu_ref: np.ndarray) -> np.ndarray:
+    """(2, 14) array: activation 0.01 and l_CE = l_MTU - l_slack (tendon exactly slack)."""
+    from geyer_env.model import JOINT_OFFSET, JOINT_SIGN
+
+    state = np.zeros((2, 14))
+    state[0, :] = 0.01
+    lm = np.zeros(7)
+    moment = np.zeros((7, 3))
+    for leg in range(2):
+        q = np.array([data.qpos[biped.index[I_QPOS + 3 + 3 * leg + j]] for j in range(3)])
+        phi = JOINT_OFFSET + JOINT_SIGN * q
+        mtu_geometry(phi, geometry, l_mtu_ref, lm, moment)
+        for m in range(7):
+            i = 7 * leg + m
+            state[1, i] = lm[m] - mus[P_LSLACK, i]
+    return state
