@@ -1,0 +1,152 @@
+"""Gymnasium environment of the GH10 walker: 14 muscle stimulations in, reflex sensors out.
+
+``gym.make("geyer_env/Walker-v0")`` (registered on ``import geyer_env``).
+
+Action
+    14 muscle stimulations S in [0.01, 1], order SOL, TA, GAS, VAS, HAM, GLU, HFL of the right
+    leg, then of the left leg. One environment step is one physics step (0.5 ms by default):
+    the reflex controller needs its 5/10/20 ms delays resolved at that rate.
+Observation
+    62 floats, see :mod:`geyer_env.observation` (normalised muscle force, CE length and
+    velocity; Geyer joint angles and rates; trunk pitch and rate; per-foot load and GRF in BW;
+    ankle positions relative to the hip).
+Reward
+    :func:`geyer_env.fitness.step_reward`; the episode return is the gait fitness (100 is the
+    unreachable best). ``info`` carries the terms by name (``reward_alive``,
+    ``penalty_speed``, ``penalty_effort``) and the gait state.
+Termination
+    A fall: hip below 0.6 m, trunk pitch beyond 1 rad, a contact point deeper than 0.1 m, or a
+    non-finite state; ``info["fall_reason"]`` names it. Truncation after
+    ``max_episode_seconds``.
+Policy
+    :meth:`WalkerEnv.reflex_policy` returns the GH10 reflex controller as a policy on this
+    observation; driving the env with it reproduces :class:`geyer_env.simulation.Simulation`
+    step for step, bit for bit.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from geyer_env import kernel as kn
+from geyer_env import observation as ob
+from geyer_env.controllers import params as pr
+from geyer_env.controllers.reflex import ReflexPolicy
+from geyer_env.errors import ConfigError
+from geyer_env.fitness import Task
+from geyer_env.simulation import Simulation
+
+
+class WalkerEnv(gym.Env):
+    """The Geyer & Herr (2010) planar neuromuscular biped as a Gymnasium environment."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2000}
+
+    def __init__(self, params: pr.ReflexParams | str = "default", target_speed: float = 1.3,
+                 max_episode_seconds: float = 10.0, timestep: float | None = None,
+                 w_speed: float = 0.3, w_effort: float = 0.2, render_mode: str | None = None,
+                 width: int = 640, height: int = 480) -> None:
+        if not (0.0 < target_speed <= 5.0):
+            raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
+        if not (0.0 < max_episode_seconds <= 3600.0):
+            raise ConfigError(f"max_episode_seconds = {max_episode_seconds} is outside (0, 3600]")
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode = {render_mode!r}: only 'rgb_array' is supported")
+        self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
+                         w_speed=w_speed, w_effort=w_effort)
+        self.sim = Simulation(params, timestep=timestep, task=self.task)
+        self.render_mode = render_mode
+        self.width, self.height = width, height
+        self._renderer: mujoco.Renderer | None = None
+        self.max_steps = int(round(max_episode_seconds / self.sim.dt))
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.sim.dt)))
+        self.action_space = gym.spaces.Box(0.01, 1.0, shape=(14,), dtype=np.float64)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.SIZE,),
+                                                dtype=np.float64)
+        self._task_vec = self.task.vector()
+        self._no_buf = np.zeros((2, 1, 1))
+        self._no_gait = np.zeros(32)
+        self._no_steps = np.zeros(15, dtype=np.int64)
+
+    @property
+    def dt(self) -> float:
+        return self.sim.dt
+
+    def reflex_policy(self) -> ReflexPolicy:
+        """The reflex controller of this env's parameter set, as a fresh policy."""
+        b = self.sim.biped
+        return ReflexPolicy(self.sim.params, self.sim.dt, b.body_weight, b.hat_weight)
+
+    def _sense(self) -> None:
+        s, d, b = self.sim, self.sim.data, self.sim.biped
+        mujoco.mj_step1(s.model, d)
+        kn.sense(d.qpos, d.qvel, d.sensordata, d.xpos, d.site_xpos, b.index, s.mus, s.geometry,
+                 s.l_mtu_ref, s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment)
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Back to the GH10 initial state (deterministic; ``seed`` seeds ``np_random`` only)."""
+        super().reset(seed=seed)
+        self.sim.reset()
+        self._sense()
+        self._steps = 0
+        return self.sim.obs.copy(), self._info(reward_terms=(0.0, 0.0, 0.0))
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (14,):
+            raise ConfigError(f"action must have shape (14,) (one stimulation per muscle), "
+                              f"got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ConfigError("action contains NaN or infinite stimulations; allowed: [0.01, 1]")
+        s, d, b = self.sim, self.sim.data, self.sim.biped
+        t = self._steps * s.dt
+        kn.act(s.obs, s.aux, s.moment, s.mus, s.mstate, np.ascontiguousarray(a), False, t, s.dt,
+               s.rp, s.ro, b.body_weight / b.hat_weight, b.body_weight, self._no_steps,
+               self._no_buf, self._no_gait, b.joint_inertia, s.limits,
+               bool(s.params.options["joint_limit_damping_cap"]), d.qfrc_applied, b.index,
+               self._task_vec)
+        reward = float(s.aux[kn.A_REWARD])
+        terms = (s.aux[kn.A_R_ALIVE], s.aux[kn.A_R_SPEED], s.aux[kn.A_R_EFFORT])
+        mujoco.mj_step2(s.model, d)
+        self._steps += 1
+        self._sense()
+        terminated = bool(s.aux[kn.A_DONE] != 0.0)
+        truncated = (not terminated) and self._steps >= self.max_steps
+        return s.obs.copy(), reward, terminated, truncated, self._info(terms)
+
+    def _info(self, reward_terms: tuple[float, float, float]) -> dict[str, Any]:
+        aux = self.sim.aux
+        contact = (bool(aux[kn.A_CONTACT]), bool(aux[kn.A_CONTACT + 1]))
+        return {
+            "time": self._steps * self.sim.dt if hasattr(self, "_steps") else 0.0,
+            "reward_alive": float(reward_terms[0]),
+            "penalty_speed": float(reward_terms[1]),
+            "penalty_effort": float(reward_terms[2]),
+            "stance_r": contact[0],
+            "stance_l": contact[1],
+            "double_support": contact[0] and contact[1],
+            "hip_x": float(aux[kn.A_HIP]),
+            "hip_height": float(aux[kn.A_HIP + 1]),
+            "forward_speed": float(aux[kn.A_HIP + 2]),
+            "com_x": float(aux[kn.A_COM]),
+            "stimulation": aux[kn.A_STIM:kn.A_STIM + 14].copy(),
+            "fall_reason": kn.FALL_REASONS[int(aux[kn.A_DONE])],
+        }
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.sim.model, self.height, self.width)
+        self._renderer.update_scene(self.sim.data, camera="side")
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
