@@ -1,0 +1,176 @@
+"""Command line: ``geyer-gait simulate`` and ``geyer-gait bench``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _positive(name: str):
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(x) or x <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
+        return x
+
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="geyer-gait", description="Geyer & Herr (2010) neuromuscular walker.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    s = sub.add_parser("simulate", help="walk from the GH10 initial state and write the results")
+    s.add_argument("--params", default="default",
+                   help="shipped parameter set name (gh2010, default, ...) or a TOML file")
+    s.add_argument("--duration", type=_positive("--duration"), default=10.0,
+                   help="simulated seconds (default 10)")
+    s.add_argument("--out", default=None, help="output folder (default runs/<params>)")
+    s.add_argument("--video", action="store_true", help="also write walk.mp4")
+    s.add_argument("--record-hz", type=_positive("--record-hz"), default=200.0,
+                   help="sampling rate of timeseries.csv (default 200 Hz; <= 1/timestep)")
+    s.add_argument("--timestep", type=_positive("--timestep"), default=None,
+                   help="physics time step in s (default: the model's, 0.0005)")
+    s.add_argument("--target-speed", type=_positive("--target-speed"), default=1.3,
+                   help="target speed of the fitness [m/s] (default 1.3)")
+    s.add_argument("--seed", type=int, default=0,
+                   help="seed, stored with the results (the healthy model is deterministic)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    b = sub.add_parser("bench", help="time a bare mj_step against the full step")
+    b.add_argument("--json", action="store_true", help="print one JSON line")
+    b.add_argument("--duration", type=_positive("--duration"), default=5.0,
+                   help="simulated seconds per timing (default 5)")
+    b.add_argument("--repeats", type=int, default=5, help="timings per path (median, default 5)")
+    b.add_argument("--timestep", type=_positive("--timestep"), default=None,
+                   help="physics time step in s (default: the model's)")
+    b.add_argument("--params", default="default", help="parameter set to walk with")
+    b.add_argument("--memory-check", type=float, default=30.0,
+                   help="simulated seconds of the memory check (0 = skip; default 30)")
+    return p
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from geyer_env import MODEL_VERSION, paths
+    from geyer_env.controllers import params as pr
+    from geyer_env.errors import ConfigError
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+    from geyer_env.summary import file_sha256, package_versions, summarize
+
+    params = pr.load(args.params)
+    task = Task(target_speed=args.target_speed, duration=args.duration)
+    sim = Simulation(params, timestep=args.timestep, task=task)
+    dt = sim.dt
+    if args.record_hz > 1.0 / dt + 1e-9:
+        raise ConfigError(f"--record-hz {args.record_hz:g} exceeds the simulation rate "
+                          f"{1.0 / dt:g} Hz")
+    every = max(1, int(round(1.0 / (args.record_hz * dt))))
+    out = Path(args.out or Path("runs") / params.name)
+    out.mkdir(parents=True, exist_ok=True)
+
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(args.duration, 3), unit="s", desc="simulating",
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s "
+                              "[{elapsed}<{remaining}]", file=sys.stderr)
+
+    def progress(t: float) -> None:
+        if bar is not None:
+            bar.n = round(t, 3)
+            bar.refresh()
+
+    res = sim.run(args.duration, record=True, record_every=every, progress=progress)
+    if bar is not None:
+        bar.close()
+
+    summary = summarize(res, sim.biped.body_weight)
+    summary.update({
+        "params_name": params.name,
+        "params_source": params.source,
+        "reflex": params.reflex,
+        "options": params.options,
+        "seed": args.seed,
+        "duration_requested_s": args.duration,
+        "timestep_s": dt,
+        "target_speed_m_s": args.target_speed,
+        "record_hz": 1.0 / (every * dt),
+        "model_version": MODEL_VERSION,
+        "model_sha256": file_sha256(paths.model_path()),
+        "versions": package_versions(),
+        "timeseries": "timeseries.csv",
+    })
+    header = ",".join(res.columns)
+    np.savetxt(out / "timeseries.csv", res.records, delimiter=",", header=header, comments="",
+               fmt="%.9g")
+    if args.video:
+        from geyer_env.render import write_video
+
+        qcols = [i for i, c in enumerate(res.columns) if c.startswith("qpos_")]
+        n = write_video(out / "walk.mp4", sim.model, res.records[:, qcols], res.column("time"))
+        summary["video"] = "walk.mp4"
+        summary["video_frames"] = n
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    status = f"fell ({summary['fall_reason']}) at" if summary["fell"] else "walked"
+    speed = summary["mean_speed_m_s"]
+    cad = summary["cadence_steps_per_min"]
+    print(f"{status} {summary['time_alive_s']:.2f} s, {summary['distance_m']:.2f} m, "
+          f"mean speed {speed:.3f} m/s"
+          + (f", cadence {cad:.1f} steps/min" if cad is not None else "")
+          + f"; results in {out}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from geyer_env.bench import format_table, measure
+    from geyer_env.errors import ConfigError
+
+    if args.repeats < 1:
+        raise ConfigError(f"--repeats must be >= 1, got {args.repeats}")
+    r = measure(duration=args.duration, repeats=args.repeats, params=args.params,
+                timestep=args.timestep, memory_check_s=args.memory_check)
+    if args.json:
+        print(json.dumps(r))
+    else:
+        print(format_table(r))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from geyer_env.errors import ConfigError
+
+    try:
+        if args.command == "simulate":
+            return cmd_simulate(args)
+        return cmd_bench(args)
+    except ConfigError as e:
+        print(f"geyer-gait {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"geyer-gait {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,100 @@
+"""Gait summary of a run: strides from heel strikes, steady-state speed, cadence, peaks.
+
+Heel strikes are detected from the vertical ground reaction force of each foot at the full
+simulation rate: a touchdown is an onset of load above 1 N after at least 50 ms without load
+(shorter losses of contact are flicker, not steps). The first three strides of the right leg are
+the start transient (thesis 4.2.4) and are excluded from the steady-state metrics; the steady
+part runs from the 4th to the last right heel strike, i.e. over whole strides.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import platform
+from typing import Any
+
+import numpy as np
+
+from geyer_env.controllers.reflex import CONTACT_THRESHOLD_N, MIN_SWING_FOR_STEP_S
+
+SKIP_STRIDES = 3
+
+
+def heel_strikes(load_bw: np.ndarray, dt: float, body_weight: float,
+                 min_swing_s: float = MIN_SWING_FOR_STEP_S) -> list[np.ndarray]:
+    """Step indices of the heel strikes of each foot (list of two int arrays: right, left).
+
+    ``load_bw``: (n, 2) vertical GRF per foot in body weights, one row per time step ``dt``.
+    """
+    out = []
+    min_gap = int(round(min_swing_s / dt))
+    for leg in range(2):
+        on = load_bw[:, leg] * body_weight > CONTACT_THRESHOLD_N
+        idx = np.flatnonzero(on[1:] & ~on[:-1]) + 1
+        offs = np.flatnonzero(~on[1:] & on[:-1]) + 1
+        strikes = []
+        for i in idx:
+            prev_off = offs[offs < i]
+            if len(prev_off) and i - prev_off[-1] >= min_gap:
+                strikes.append(i)
+        out.append(np.array(strikes, dtype=np.int64))
+    return out
+
+
+def summarize(result, body_weight: float) -> dict[str, Any]:
+    """Gait metrics of a :class:`geyer_env.simulation.Result` recorded with ``record=True``."""
+    dt = result.dt
+    t = result.column("time")
+    com_x = result.column("com_x_m")
+    theta = result.column("obs_theta")
+    strikes = heel_strikes(result.load_full, dt, body_weight)
+    right = strikes[0]
+    all_strikes = np.sort(np.concatenate(strikes))
+    out: dict[str, Any] = {
+        "fell": bool(result.fell),
+        "fall_reason": result.fall_reason or None,
+        "time_alive_s": round(result.time_alive, 6),
+        "distance_m": float(com_x[-1] - com_x[0]) if len(com_x) else 0.0,
+        "steps": int(len(all_strikes)),
+        "fitness": float(result.episode_return),
+    }
+    steady = len(right) >= SKIP_STRIDES + 2
+    out["steady_state"] = bool(steady)
+    if steady:
+        k0, k1 = int(right[SKIP_STRIDES]), int(right[-1])
+        n_strides = len(right) - 1 - SKIP_STRIDES
+    else:  # too short: fall back to the whole run after the first heel strike
+        k0 = int(all_strikes[0]) if len(all_strikes) else 0
+        k1 = result.steps - 1
+        n_strides = 0
+    rows = slice(k0 // result.record_every, k1 // result.record_every + 1)
+    duration = max((k1 - k0) * dt, dt)
+    distance = float(np.interp(k1 * dt, t, com_x) - np.interp(k0 * dt, t, com_x))
+    steps_in = int(np.sum((all_strikes >= k0) & (all_strikes < k1)))
+    out["steady_window_s"] = [round(k0 * dt, 6), round(k1 * dt, 6)]
+    out["steady_strides"] = int(n_strides)
+    out["mean_speed_m_s"] = distance / duration
+    out["cadence_steps_per_min"] = 60.0 * steps_in / duration if steady else None
+    out["stride_time_s"] = duration / n_strides if n_strides else None
+    out["stride_length_m"] = distance / n_strides if n_strides else None
+    out["step_length_m"] = distance / steps_in if (steady and steps_in) else None
+    load = result.load_full[k0:k1 + 1]
+    out["peak_grf_vertical_BW"] = float(load.max()) if len(load) else None
+    out["mean_trunk_pitch_deg"] = float(np.degrees(theta[rows].mean())) if len(t) else None
+    return out
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of the packages that determine the numbers."""
+    out = {"python": platform.python_version()}
+    for name in ("geyer-env", "mujoco", "numpy", "numba", "gymnasium"):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def file_sha256(path) -> str:
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
