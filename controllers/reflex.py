@@ -15,8 +15,6 @@ delay is exactly the nominal one.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -286,4 +284,4 @@ class ReflexPolicy:
         return stim
 
 
-__all__ = ["ReflexPolicy", "reflex_step", "new_state", "delay_steps", "math"]
+__all__ = ["ReflexPolicy", "reflex_step", "new_state", "delay_steps"]

@@ -56,6 +56,9 @@ class WalkerEnv(gym.Env):
             raise ConfigError(f"max_episode_seconds = {max_episode_seconds} is outside (0, 3600]")
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode = {render_mode!r}: only 'rgb_array' is supported")
+        if not (16 <= width <= 1280 and 16 <= height <= 720):
+            raise ConfigError(f"render size {width}x{height} is outside 16..1280 x 16..720 "
+                              "(the model's offscreen buffer)")
         self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
                          w_speed=w_speed, w_effort=w_effort)
         self.sim = Simulation(params, timestep=timestep, task=self.task)
@@ -63,6 +66,11 @@ class WalkerEnv(gym.Env):
         self.width, self.height = width, height
         self._renderer: mujoco.Renderer | None = None
         self.max_steps = int(round(max_episode_seconds / self.sim.dt))
+        if self.max_steps < 1:
+            raise ConfigError(f"max_episode_seconds = {max_episode_seconds} is shorter than one "
+                              f"time step ({self.sim.dt} s)")
+        self._steps = 0
+        self._needs_reset = True
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.sim.dt)))
         self.action_space = gym.spaces.Box(0.01, 1.0, shape=(14,), dtype=np.float64)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.SIZE,),
@@ -94,9 +102,12 @@ class WalkerEnv(gym.Env):
         self.sim.reset()
         self._sense()
         self._steps = 0
+        self._needs_reset = False
         return self.sim.obs.copy(), self._info(reward_terms=(0.0, 0.0, 0.0))
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._needs_reset:
+            raise ConfigError("call reset() before step()")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (14,):
             raise ConfigError(f"action must have shape (14,) (one stimulation per muscle), "
@@ -123,7 +134,7 @@ class WalkerEnv(gym.Env):
         aux = self.sim.aux
         contact = (bool(aux[kn.A_CONTACT]), bool(aux[kn.A_CONTACT + 1]))
         return {
-            "time": self._steps * self.sim.dt if hasattr(self, "_steps") else 0.0,
+            "time": self._steps * self.sim.dt,
             "reward_alive": float(reward_terms[0]),
             "penalty_speed": float(reward_terms[1]),
             "penalty_effort": float(reward_terms[2]),

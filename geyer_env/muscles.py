@@ -36,7 +36,8 @@ ANKLE, KNEE, HIP = range(3)
 # ---------------------------------------------------------------------------------------------
 # Muscle mechanics parameters: rows of the (N_MUSCLE_PARAMS, 14) array ``mus``.
 # ---------------------------------------------------------------------------------------------
-P_FMAX, P_VMAX, P_LOPT, P_LSLACK, P_EPS_REF, P_W, P_LNC, P_N, P_K, P_TAU_ACT, P_TAU_DEACT = range(11)
+(P_FMAX, P_VMAX, P_LOPT, P_LSLACK, P_EPS_REF, P_W, P_LNC, P_N, P_K, P_TAU_ACT,
+ P_TAU_DEACT) = range(11)
 N_MUSCLE_PARAMS = 11
 MUSCLE_PARAM_NAMES: tuple[str, ...] = (
     "F_max", "v_max", "l_opt", "l_slack", "eps_ref", "w", "ln_c", "N", "K", "tau_act", "tau_deact",

@@ -9,8 +9,8 @@ gait states, so the same inputs always give the same numbers.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import mujoco
 import numpy as np
@@ -100,6 +100,7 @@ class Simulation:
         self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro)
         self.obs = np.zeros(ob.SIZE)
         self.aux = np.zeros(kn.N_AUX)
+        self.aux[kn.A_STIM:kn.A_STIM + 14] = 0.01  # pre-stimulation before the first step
         self.moment = np.zeros((2, 7, 3))
         self.k = 0
 

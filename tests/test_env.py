@@ -8,11 +8,11 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from geyer_env.controllers.reflex import ReflexPolicy
 from gymnasium.utils.env_checker import check_env
 
 import geyer_env
 from geyer_env import observation as ob
+from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.env import WalkerEnv
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import Task
@@ -119,6 +119,10 @@ def test_action_space_is_14_stimulations_in_0p01_to_1_and_observation_has_62_ent
 
 # ---- 2. gymnasium's env checker ----------------------------------------------------------------
 
+# gymnasium's style advice on the space bounds (not errors): the stimulation range [0.01, 1] and
+# the unbounded sensor values are part of the model.
+@pytest.mark.filterwarnings("ignore:.*symmetric and normalized space:UserWarning")
+@pytest.mark.filterwarnings("ignore:.*Box observation space m:UserWarning")
 def test_gymnasium_env_checker_passes():
     e = WalkerEnv(max_episode_seconds=0.05)
     try:
