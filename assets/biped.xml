@@ -38,6 +38,8 @@
   </default>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.95 0.97 1.0"
+             width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.82 0.82" rgb2="0.62 0.62 0.62"
              width="512" height="512"/>
     <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
