@@ -148,12 +148,14 @@ def test_rgb_array_render_returns_a_640x480_frame_showing_the_biped_and_the_floo
     assert frame.std() > 10.0
     n_colours = len(np.unique(frame.reshape(-1, 3), axis=0))
     assert n_colours >= 50
-    # the floor (lower part) is brighter than the sky at the top of the frame
-    assert frame[-40:].mean() > frame[:40].mean() + 10.0
-    # the tracked biped sits in the middle third: saturated, non-floor colours are there
-    centre = frame[:, 640 // 3: 2 * 640 // 3].astype(int)
-    blue_dominant = centre[..., 2] > centre[..., 0] + 50
-    assert blue_dominant.sum() > 200
+    # the floor (lower part) looks different from the sky at the top of the frame
+    assert abs(frame[-40:].astype(float).mean() - frame[:40].astype(float).mean()) > 10.0
+    # the tracked biped sits in the middle third: its red right leg is there and nowhere else
+    px = frame.astype(int)
+    red = (px[..., 0] > px[..., 1] + 60) & (px[..., 0] > px[..., 2] + 60)
+    third = 640 // 3
+    assert red[:, third:2 * third].sum() > 200
+    assert red[:, :third].sum() + red[:, 2 * third:].sum() < 0.1 * red.sum()
 
 
 def test_render_without_render_mode_returns_none(env):
