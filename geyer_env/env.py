@@ -38,6 +38,7 @@ from geyer_env.controllers import params as pr
 from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import Task
+from geyer_env.model import diverged
 from geyer_env.simulation import Simulation
 
 
@@ -126,6 +127,8 @@ class WalkerEnv(gym.Env):
         mujoco.mj_step2(s.model, d)
         self._steps += 1
         self._sense()
+        if diverged(d):  # MuJoCo reset the state after NaN/huge values
+            s.aux[kn.A_DONE] = kn.FALL_REASONS.index("non_finite_state")
         terminated = bool(s.aux[kn.A_DONE] != 0.0)
         truncated = (not terminated) and self._steps >= self.max_steps
         return s.obs.copy(), reward, terminated, truncated, self._info(terms)

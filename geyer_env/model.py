@@ -93,6 +93,15 @@ def load_biped(timestep: float | None = None) -> Biped:
                  hat_weight=hat_mass * g, joint_inertia=inertia, contact_radius=radius)
 
 
+_INSTABILITY = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+def diverged(data: mujoco.MjData) -> bool:
+    """True if MuJoCo met NaN/huge values since the last reset (it then resets the state)."""
+    return any(data.warning[int(w)].number > 0 for w in _INSTABILITY)
+
+
 def geyer_to_q(phi: np.ndarray) -> np.ndarray:
     """MuJoCo hinge angles from Geyer angles (ankle, knee, hip) [rad]."""
     return (np.asarray(phi) - JOINT_OFFSET) * JOINT_SIGN

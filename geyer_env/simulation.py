@@ -22,7 +22,7 @@ from geyer_env.controllers import reflex
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import Task
 from geyer_env.joint_limits import LIMITS
-from geyer_env.model import I_QPOS, Biped, initial_state, load_biped
+from geyer_env.model import I_QPOS, Biped, diverged, initial_state, load_biped
 from geyer_env.muscles import (
     GEOMETRY,
     L_MTU_REF,
@@ -139,6 +139,8 @@ class Simulation:
                 self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view)
             done += steps
             total += ret
+            if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
+                code = kn.FALL_REASONS.index("non_finite_state")
             if progress is not None:
                 progress(done * self.dt)
         self.k = done

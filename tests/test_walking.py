@@ -100,3 +100,12 @@ def test_neutral_alternatives_still_walk(option: str, value) -> None:
     p = pr.load("gh2010").with_values(**{option: value})
     res = Simulation(p).run(6.0)
     assert not res.fell, f"{option}={value} fell: {res.fall_reason}"
+
+
+def test_a_diverging_simulation_ends_as_a_fall_with_its_reason() -> None:
+    sim = Simulation("default")
+    sim.mus[0, :] = 1e15  # absurd F_max: torques blow the integration up at once
+    res = sim.run(1.0, record=True)
+    assert res.fell and res.fall_reason == "non_finite_state"
+    assert res.steps < 10
+    assert np.all(np.isfinite(res.records))
