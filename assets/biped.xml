@@ -26,8 +26,9 @@
     <geom contype="0" conaffinity="0" group="1" rgba="0.75 0.6 0.5 1"/>
     <default class="contact">
       <!-- condim 3: normal force plus friction in the plane; friction = Geyer's mu_stick 0.9.
-           solref (time constant 0.03 s, damping ratio 1) calibrated to GH10's static deflection:
-           ~5 mm per point with a flat foot carrying body weight (tests/test_physics.py). -->
+           solref (time constant 0.04 s, damping ratio 1) calibrated to GH10's static deflection:
+           with a flat foot in single support while walking the points sink 5.8 mm on average
+           (GH10: 5.0 mm); see README "Contact" and tests/test_walking.py. -->
       <geom type="sphere" size="0.005" contype="2" conaffinity="1" condim="3" group="2"
             friction="0.9 0.005 0.0001" solref="0.04 1" solimp="0.9 0.95 0.001 0.5 2"
             rgba="0.2 0.2 0.2 1"/>

@@ -89,7 +89,9 @@ OPTIONS: dict[str, Choice] = {
         False, (False, True),
         "rectify the two swing HFL length terms ([x]+); GH10 walks only without (spec 5.6, 11)"),
     "ta_length_rectified": Choice(
-        True, (False, True), "rectify the TA length feedback [l - l_off]+ (Thatte's wiring)"),
+        True, (False, True),
+        "rectify the TA length feedback [l - l_off]+ (Thatte's wiring); no effect while every "
+        "pre-stimulation equals the 0.01 floor, matters once a condition adds tone"),
     "trailing_leg_rule": Choice(
         "ankle_behind", ("ankle_behind", "touchdown_order"),
         "which leg is trailing in double support: the one whose ankle is further back "

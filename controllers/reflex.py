@@ -15,6 +15,8 @@ delay is exactly the nominal one.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -106,9 +108,9 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
         if ro[pr.O_LOAD_FILTER] > 0.0:
             if gait[G_STARTED] == 0.0:
                 gait[G_LOAD_FILT + leg] = load
-            else:
-                gait[G_LOAD_FILT + leg] += dt / (ro[pr.O_LOAD_FILTER] * 1e-3) * (
-                    load - gait[G_LOAD_FILT + leg])
+            else:  # exact first-order hold: stable for any dt / tau
+                alpha = 1.0 - math.exp(-dt / (ro[pr.O_LOAD_FILTER] * 1e-3))
+                gait[G_LOAD_FILT + leg] += alpha * (load - gait[G_LOAD_FILT + leg])
             load = gait[G_LOAD_FILT + leg]
         b = buf[leg]
         b[D_F_SOL, head] = obs[ob.F + o + SOL]

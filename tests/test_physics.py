@@ -447,3 +447,30 @@ def test_simulation_runs_are_deterministic_and_do_not_leak_state():
     assert np.array_equal(again_same_object.records, first.records)
     assert np.array_equal(again_new_object.records, first.records)
     assert again_same_object.episode_return == first.episode_return
+
+
+@pytest.mark.parametrize("tau_ms", [0.1, 1.0, 20.0])
+@pytest.mark.parametrize("dt", [0.0005, 0.002])
+def test_load_filter_is_a_stable_first_order_lag(tau_ms: float, dt: float) -> None:
+    """A load step through the optional low-pass: no overshoot, 63 % after one time constant."""
+    from geyer_env import observation as ob
+    from geyer_env.controllers import params as pr
+    from geyer_env.controllers import reflex
+
+    p = pr.table1().with_values(load_filter_ms=tau_ms)
+    ro = p.option_vector()
+    n, buf, gait = reflex.new_state(dt, ro)
+    obs = np.zeros(ob.SIZE)
+    stim = np.zeros(14)
+    steps = max(4, int(round(5 * tau_ms * 1e-3 / dt)) + 2)
+    trace = []
+    for k in range(steps):
+        obs[ob.LOAD + 1] = 0.0 if k == 0 else 1.0
+        reflex.reflex_step(obs, k * dt, dt, p.reflex_vector(), ro, 80 / 53.5, 784.8, n, buf,
+                           gait, stim)
+        trace.append(gait[reflex.G_LOAD_FILT + 1])
+    trace = np.array(trace)
+    assert np.all(np.diff(trace) >= 0) and trace.max() <= 1.0 + 1e-12
+    k_tau = tau_ms * 1e-3 / dt
+    if k_tau >= 2:  # one time constant after the step: 1 - 1/e
+        assert trace[int(round(k_tau))] == pytest.approx(1 - np.exp(-1), abs=1e-9)
