@@ -108,8 +108,5 @@
     <contact name="grf_ball_r" geom1="floor" geom2="ball_r" data="force" reduce="netforce"/>
     <contact name="grf_heel_l" geom1="floor" geom2="heel_l" data="force" reduce="netforce"/>
     <contact name="grf_ball_l" geom1="floor" geom2="ball_l" data="force" reduce="netforce"/>
-    <!-- Whole-body centre of mass position (m) and velocity (m/s), world frame. -->
-    <subtreecom name="com" body="hat"/>
-    <subtreelinvel name="com_vel" body="hat"/>
   </sensor>
 </mujoco>

@@ -80,6 +80,7 @@ class WalkerEnv(gym.Env):
         self._no_buf = np.zeros((2, 1, 1))
         self._no_gait = np.zeros(32)
         self._no_steps = np.zeros(15, dtype=np.int64)
+        self._lm = np.zeros(7)
 
     @property
     def dt(self) -> float:
@@ -93,8 +94,9 @@ class WalkerEnv(gym.Env):
     def _sense(self) -> None:
         s, d, b = self.sim, self.sim.data, self.sim.biped
         mujoco.mj_step1(s.model, d)
-        kn.sense(d.qpos, d.qvel, d.sensordata, d.xpos, d.site_xpos, b.index, s.mus, s.geometry,
-                 s.l_mtu_ref, s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment)
+        kn.sense(d.qpos, d.qvel, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
+                 d.subtree_com, s.model.body_mass, b.index, s.mus, s.geometry, s.l_mtu_ref,
+                 s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment, self._lm)
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:

@@ -33,7 +33,7 @@ from geyer_env.controllers.reflex import (
 )
 from geyer_env.fitness import step_reward
 from geyer_env.joint_limits import soft_limit_torque
-from geyer_env.model import I_COM, I_COMVEL, I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
+from geyer_env.model import I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
 from geyer_env.muscles import P_FMAX, P_LOPT, P_TAU_ACT, P_TAU_DEACT, ce_velocity, mtu_geometry
 
 # ---- auxiliary output vector -------------------------------------------------------------------
@@ -69,10 +69,12 @@ CONTACT_N = 1.0
 
 
 @njit(cache=True)
-def sense(qpos, qvel, sensordata, xpos, site_xpos, idx, mus, geometry, l_mtu_ref, mstate, bw,
-          term, obs, aux, moment) -> None:
-    """Fill ``obs`` and the sensing part of ``aux`` from the current state; set aux[A_DONE]."""
-    lm = np.empty(7)
+def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass, idx,
+          mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm) -> None:
+    """Fill ``obs`` and the sensing part of ``aux`` from the current state; set aux[A_DONE].
+
+    ``lm`` is a scratch array of 7 floats (MTU lengths of one leg).
+    """
     for leg in range(2):
         for j in range(3):
             q = qpos[idx[I_QPOS + 3 + 3 * leg + j]]
@@ -124,12 +126,26 @@ def sense(qpos, qvel, sensordata, xpos, site_xpos, idx, mus, geometry, l_mtu_ref
         aux[A_CONTACT + leg] = 1.0 if fz > CONTACT_N else 0.0
         obs[ob.ANKLE_X + leg] = xpos[idx[I_FOOT + leg], 0] - xpos[idx[I_HAT], 0]
 
-    c = idx[I_COM]
-    cv = idx[I_COMVEL]
-    aux[A_COM] = sensordata[c]
-    aux[A_COM + 1] = sensordata[c + 2]
-    aux[A_COM + 2] = sensordata[cv]
-    aux[A_COM + 3] = sensordata[cv + 2]
+    # whole-body COM: position from MuJoCo's subtree COM of the HAT (the root of the tree),
+    # velocity as the mass-weighted velocity of the body COMs (cvel is given at that point)
+    hat = idx[I_HAT]
+    cx = subtree_com[hat, 0]
+    cz = subtree_com[hat, 2]
+    px = 0.0
+    pz = 0.0
+    mass = 0.0
+    for b in range(hat, body_mass.shape[0]):
+        wy = cvel[b, 1]
+        rx = xipos[b, 0] - cx
+        rz = xipos[b, 2] - cz
+        # v = v_ref + w x r, planar: w = (0, wy, 0)
+        px += body_mass[b] * (cvel[b, 3] + wy * rz)
+        pz += body_mass[b] * (cvel[b, 5] - wy * rx)
+        mass += body_mass[b]
+    aux[A_COM] = cx
+    aux[A_COM + 1] = cz
+    aux[A_COM + 2] = px / mass
+    aux[A_COM + 3] = pz / mass
     aux[A_HIP] = qpos[idx[I_QPOS]]
     aux[A_HIP + 1] = qpos[idx[I_QPOS + 1]]
     aux[A_HIP + 2] = qvel[idx[I_DOF]]
@@ -229,9 +245,9 @@ MJ_STEP2 = _MjFunction("mj_step2")
 
 @njit(cache=True)
 def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordata, xpos,
-              site_xpos, qfrc, idx, mus, geometry, l_mtu_ref, mstate, bw, bw_over_hat, rp, ro,
-              dsteps, buf, gait, joint_inertia, limits, limit_cap, task, term, obs, aux, moment,
-              rec, rec_every, grf_full):
+              site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
+              l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
+              limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
@@ -239,6 +255,7 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
     when those arrays are non-empty. Returns (steps done, fall code, sum of rewards).
     """
     no_stim = np.zeros(14)
+    lm = np.empty(7)
     total = 0.0
     n_obs = obs.shape[0]
     n_aux = aux.shape[0]
@@ -248,8 +265,8 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
         k = k0 + s
         t = k * dt
         step1(m_ptr, d_ptr)
-        sense(qpos, qvel, sensordata, xpos, site_xpos, idx, mus, geometry, l_mtu_ref, mstate, bw,
-              term, obs, aux, moment)
+        sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass, idx,
+              mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm)
         if aux[A_DONE] != 0.0:
             return s, int(aux[A_DONE]), total
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,

@@ -35,9 +35,7 @@ I_FOOT = 18     # 2: body id of foot_r, foot_l
 I_HAT = 20      # body id of the HAT
 I_SITE = 21     # 4: site id heel_r, ball_r, heel_l, ball_l
 I_GRF = 25      # 4: sensordata address of the contact force on heel_r, ball_r, heel_l, ball_l
-I_COM = 29      # sensordata address of the whole-body COM position (3)
-I_COMVEL = 30   # sensordata address of the whole-body COM velocity (3)
-N_INDEX = 31
+N_INDEX = 29
 
 
 @dataclass
@@ -76,8 +74,6 @@ def load_biped(timestep: float | None = None) -> Biped:
         idx[I_SITE + k] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, p)
         sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"grf_{p}")
         idx[I_GRF + k] = m.sensor_adr[sid]
-    idx[I_COM] = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "com")]
-    idx[I_COMVEL] = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "com_vel")]
 
     g = -float(m.opt.gravity[2])
     mass = float(m.body_subtreemass[idx[I_HAT]])
