@@ -247,8 +247,8 @@ K_RIG = 5000.0  # N m/rad hinge springs: rigid skeleton
 C_RIG = 50.0    # N m s/rad
 
 
-def settle_rigid_rig(phi_deg, pitch_deg: float, duration: float = 3.0):
-    """Stand a rigid copy of the biped on the floor and let it settle.
+def settle_rigid_rig(phi_deg, pitch_deg: float, duration: float = 3.0, drop: float = 0.0):
+    """Stand (or drop from ``drop`` metres) a rigid copy of the biped and let it settle.
 
     Returns (biped, data, per-point site positions over time (n, 4, 3)).
     """
@@ -265,7 +265,7 @@ def settle_rigid_rig(phi_deg, pitch_deg: float, duration: float = 3.0):
             m.dof_damping[dadr(idx, leg, j)] = C_RIG
     # lowest contact sphere just touching the floor
     lowest = min(d.site_xpos[idx[I_SITE + p], 2] for p in range(4))
-    d.qpos[idx[I_QPOS + 1]] = -lowest + biped.contact_radius
+    d.qpos[idx[I_QPOS + 1]] = -lowest + biped.contact_radius + drop
     mujoco.mj_forward(m, d)
     n = int(round(duration / m.opt.timestep))
     sites = np.empty((n, 4, 3))
@@ -283,13 +283,16 @@ RIG_CASES = {
     # left foot flat under a straight leg, right leg held in the GH10 swing posture
     "single_support": ({"r": (90.0, 175.0, 140.0), "l": (90.0, 180.0, 180.0)}, 0.0,
                        ("heel_l", "ball_l")),
+    # passive drop (spec 9.4-3): the double-support rig released 3 cm above the floor
+    "drop_3cm": ({"r": (87.0, 180.0, 180.0), "l": (87.0, 180.0, 180.0)}, 3.0,
+                 ("heel_r", "ball_r", "heel_l", "ball_l"), 0.03),
 }
 
 
 @pytest.mark.parametrize("case", list(RIG_CASES))
 def test_rigid_rig_settles_with_body_weight_on_soft_contacts(case):
-    phi_deg, pitch, loaded_expected = RIG_CASES[case]
-    biped, d, sites = settle_rigid_rig(phi_deg, pitch)
+    phi_deg, pitch, loaded_expected, *drop = RIG_CASES[case]
+    biped, d, sites = settle_rigid_rig(phi_deg, pitch, drop=drop[0] if drop else 0.0)
     m, idx = biped.model, biped.index
     bw = biped.body_weight
     assert bw == pytest.approx(BW, rel=1e-12)
