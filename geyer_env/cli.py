@@ -1,4 +1,4 @@
-"""Command line: ``geyer-gait simulate`` and ``geyer-gait bench``."""
+"""Command line: ``geyer-gait simulate``, ``bench``, ``optimize`` and ``study-report``."""
 
 from __future__ import annotations
 
@@ -63,6 +63,35 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--params", default="default", help="parameter set to walk with")
     b.add_argument("--memory-check", type=float, default=30.0,
                    help="simulated seconds of the memory check (0 = skip; default 30)")
+
+    o = sub.add_parser("optimize", help="tune the reflex parameters on an Optuna study")
+    o.add_argument("--study", required=True, help="study name (default storage "
+                   "runs/studies/NAME.db)")
+    o.add_argument("--storage", default=None, help="Optuna storage URL (default: sqlite file "
+                   "runs/studies/NAME.db)")
+    o.add_argument("--sampler", required=True, choices=["gbrt-ei", "cmaes", "tpe", "random"])
+    o.add_argument("--trials", type=int, required=True,
+                   help="total number of trials the study should reach")
+    o.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    o.add_argument("--target-speed", type=_positive("--target-speed"), required=True,
+                   help="target speed of the fitness [m/s]")
+    o.add_argument("--duration", type=_positive("--duration"), default=10.0,
+                   help="simulated seconds per trial (default 10)")
+    o.add_argument("--params", default="default", help="starting set: name or TOML file")
+    o.add_argument("--space", default="table1", help="parameter space: name or TOML file "
+                   "(default table1: GH10 Table I ranges)")
+    o.add_argument("--condition", default=None, help="(not yet supported)")
+    o.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
+    o.add_argument("--export", default=None, help="write the best parameters to this TOML file")
+    o.add_argument("--heartbeat", type=int, default=5,
+                   help="heartbeat interval of running trials [s] (grace period 3x; default 5)")
+    o.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    r = sub.add_parser("study-report", help="figures and a CSV of a study's trials")
+    r.add_argument("study", help="study name")
+    r.add_argument("--storage", default=None, help="Optuna storage URL (default: sqlite file "
+                   "runs/studies/NAME.db)")
+    r.add_argument("--out", default=None, help="output folder (default runs/studies/NAME)")
     return p
 
 
@@ -156,20 +185,53 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_optimize(args: argparse.Namespace) -> int:
+    from geyer_env.optimize.study import Config, optimize
+
+    if args.condition is not None:
+        from geyer_env.errors import ConfigError
+
+        raise ConfigError("--condition is not yet supported (conditions come with the "
+                          "pathology and device tools)")
+    r = optimize(Config(study=args.study, storage=args.storage, sampler=args.sampler,
+                        trials=args.trials, workers=args.workers,
+                        target_speed=args.target_speed, duration=args.duration,
+                        params=args.params, space=args.space, seed=args.seed,
+                        export=args.export, heartbeat=args.heartbeat, quiet=args.quiet))
+    best = "none" if r["best"] is None else f"{r['best']:.4f} (trial {r['best_number']})"
+    print(f"study {r['study']}: {r['complete']} complete, {r['fail']} failed trials; best "
+          f"fitness {best}; storage {r['storage']}"
+          + (f"; best parameters in {r['export']}" if "export" in r else ""))
+    return 0
+
+
+def cmd_study_report(args: argparse.Namespace) -> int:
+    from geyer_env.optimize.report import write_report
+
+    out = write_report(args.study, storage=args.storage, out=args.out)
+    print(f"report of study {args.study} in {out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from geyer_env.errors import ConfigError
 
+    commands = {"simulate": cmd_simulate, "bench": cmd_bench, "optimize": cmd_optimize,
+                "study-report": cmd_study_report}
     try:
-        if args.command == "simulate":
-            return cmd_simulate(args)
-        return cmd_bench(args)
+        return commands[args.command](args)
     except ConfigError as e:
         print(f"geyer-gait {args.command}: error: {e}", file=sys.stderr)
         return 2
     except OSError as e:
         print(f"geyer-gait {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:  # optimize: OptimizeError (a worker failed)
+        if type(e).__name__ != "OptimizeError":
+            raise
+        print(f"geyer-gait {args.command}: error: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -1,0 +1,183 @@
+"""Parameter space of an optimisation study: which reflex parameters, their ranges, linear or log.
+
+A space file is TOML with one table per reflex parameter (names of GH10 Table I, see
+:mod:`geyer_env.controllers.params`)::
+
+    [space.G_SOL]
+    low = 0.97
+    high = 2.17
+    log = false          # optional, default false; true samples log-uniformly (needs low > 0)
+
+Parameters that are not listed keep the value of the starting set. The shipped
+``controllers/spaces/table1.toml`` (name ``table1``, the default) holds Table I's tolerance
+ranges with finite bounds for its infinite ones (the file says why).
+
+Every range must satisfy low < high and lie inside the parameter's allowed range; a malformed
+file, an unknown name or key, or a bad range raises :class:`~geyer_env.errors.ConfigError`
+with one line naming the culprit. Widening a range between runs of one study is allowed (past
+trials stay valid); changing ``log`` of a parameter that past trials used is not (Optuna
+rejects it), and :func:`check_against_study` says so before anything is written.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from optuna.distributions import FloatDistribution
+
+from geyer_env import paths
+from geyer_env.controllers.params import REFLEX, REFLEX_NAMES, ReflexParams
+from geyer_env.errors import ConfigError
+
+KEYS = ("low", "high", "log")
+
+
+@dataclass(frozen=True)
+class Range:
+    low: float
+    high: float
+    log: bool = False
+
+    def distribution(self) -> FloatDistribution:
+        return FloatDistribution(self.low, self.high, log=self.log)
+
+    def contains(self, x: float) -> bool:
+        return self.low <= x <= self.high
+
+
+@dataclass(frozen=True)
+class Space:
+    """Ranges by parameter name, in Table I order; ``source`` is where they were read."""
+
+    ranges: dict[str, Range]
+    source: str = ""
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.ranges)
+
+    def distributions(self) -> dict[str, FloatDistribution]:
+        return {n: r.distribution() for n, r in self.ranges.items()}
+
+    def to_attr(self) -> dict[str, list[Any]]:
+        """JSON-friendly form stored in the study: name -> [low, high, log]."""
+        return {n: [r.low, r.high, r.log] for n, r in self.ranges.items()}
+
+    @classmethod
+    def from_attr(cls, data: dict[str, list[Any]], source: str = "study") -> Space:
+        return cls({n: Range(float(v[0]), float(v[1]), bool(v[2])) for n, v in data.items()},
+                   source=source)
+
+    def start_values(self, start: ReflexParams) -> dict[str, float]:
+        """The starting set's values of the space's parameters (the enqueued first trial)."""
+        return {n: float(start.reflex[n]) for n in self.ranges}
+
+    def check_start(self, start: ReflexParams) -> None:
+        """The starting set must lie inside the space (it is the first trial)."""
+        for n, r in self.ranges.items():
+            x = start.reflex[n]
+            if not r.contains(x):
+                raise ConfigError(
+                    f"starting set '{start.name}': {n} = {x:g} lies outside the space range "
+                    f"[{r.low:g}, {r.high:g}] ({self.source}); widen the range or pick another "
+                    "--params (the starting set is the study's first trial)")
+
+
+def spaces_dir() -> Path:
+    """Folder of the shipped spaces (``controllers/spaces``)."""
+    return paths.data_dir("controllers") / "spaces"
+
+
+def shipped() -> list[str]:
+    return sorted(p.stem for p in spaces_dir().glob("*.toml"))
+
+
+def load(name_or_path: str | Path = "table1") -> Space:
+    """Read and validate a space by shipped name (``table1``) or file path."""
+    text = str(name_or_path)
+    path = spaces_dir() / f"{text}.toml"
+    if not path.is_file():
+        path = Path(text)
+        if not path.is_file():
+            raise ConfigError(f"space '{text}' not found: not a shipped space "
+                              f"({', '.join(shipped())}) and no such file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: malformed TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: cannot read: {e}") from None
+    return from_mapping(data, source=str(path))
+
+
+def _number(where: str, key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ConfigError(f"{where}: {key} must be a finite number, got {v!r}")
+    return float(v)
+
+
+def from_mapping(data: dict[str, Any], source: str = "space") -> Space:
+    """Validate a parsed space file (``{"space": {name: {low, high, log}}}``)."""
+    extra = set(data) - {"space"}
+    if extra:
+        raise ConfigError(f"{source}: unknown table(s) {sorted(extra)}; a space file has only "
+                          "[space.NAME] tables")
+    table = data.get("space")
+    if not isinstance(table, dict) or not table:
+        raise ConfigError(f"{source}: no [space.NAME] tables (e.g. [space.G_SOL] low = 0.97, "
+                          "high = 2.17)")
+    ranges: dict[str, Range] = {}
+    for name in table:
+        if name not in REFLEX:
+            raise ConfigError(f"{source}: unknown reflex parameter '{name}'; known: "
+                              f"{', '.join(REFLEX_NAMES)}")
+    for name in REFLEX_NAMES:  # Table I order
+        if name not in table:
+            continue
+        where = f"{source}: [space.{name}]"
+        entry = table[name]
+        if not isinstance(entry, dict):
+            raise ConfigError(f"{where} must be a table with low, high (and log)")
+        bad = set(entry) - set(KEYS)
+        if bad:
+            raise ConfigError(f"{where}: unknown key(s) {sorted(bad)}; allowed: low, high, log")
+        for k in ("low", "high"):
+            if k not in entry:
+                raise ConfigError(f"{where}: missing '{k}'")
+        low = _number(where, "low", entry["low"])
+        high = _number(where, "high", entry["high"])
+        log = entry.get("log", False)
+        if not isinstance(log, bool):
+            raise ConfigError(f"{where}: log must be true or false, got {log!r}")
+        if low >= high:
+            raise ConfigError(f"{where}: low = {low:g} must be below high = {high:g}")
+        spec = REFLEX[name]
+        if low < spec.lo or high > spec.hi:
+            raise ConfigError(f"{where}: range [{low:g}, {high:g}] lies outside {name}'s allowed "
+                              f"range [{spec.lo:g}, {spec.hi:g}] ({spec.unit})")
+        if log and low <= 0:
+            raise ConfigError(f"{where}: log = true needs low > 0, got {low:g}")
+        ranges[name] = Range(low, high, log)
+    return Space(ranges, source=source)
+
+
+def check_against_study(space: Space, past: dict[str, FloatDistribution]) -> None:
+    """Refuse a change that Optuna cannot store: the log flag of a parameter already sampled.
+
+    ``past``: the distributions recorded by the study's trials (latest per name).
+    """
+    for name, r in space.ranges.items():
+        d = past.get(name)
+        if d is None:
+            continue
+        if not isinstance(d, FloatDistribution):
+            raise ConfigError(f"{space.source}: {name} was sampled as {type(d).__name__} in this "
+                              "study, not as a float range")
+        if bool(d.log) != r.log:
+            raise ConfigError(f"{space.source}: [space.{name}] log = {str(r.log).lower()} but "
+                              f"this study sampled {name} with log = {str(d.log).lower()}; "
+                              "start a new --study to change the scale")

@@ -1,0 +1,601 @@
+"""``geyer-gait optimize``: a resumable, multi-process Optuna study over the reflex parameters.
+
+Each trial takes the starting set (``--params``), replaces the parameters of the space by the
+sampler's values, walks one episode with :class:`geyer_env.simulation.Simulation` and returns
+its episode return (the fitness, maximised): the same number the Gymnasium env gives when
+driven by ``reflex_policy()`` with the same parameters, target speed and duration.
+
+Storage
+    Any Optuna RDB URL; by default the SQLite file ``runs/studies/<study>.db``. The storage runs
+    with heartbeats (``--heartbeat`` seconds, grace period 3 x that) and
+    ``RetryHeartbeatStaleTrialCallback``: a trial whose worker stopped beating is failed and its
+    parameters are queued again.
+Workers
+    ``--workers K`` starts K processes (``spawn``), each loading the study and asking for one
+    trial at a time. A lock shared by the workers of one command makes "count the trials, then
+    create one" atomic, so the study never overshoots ``--trials`` (workers of other commands on
+    the same storage, e.g. on other machines, can overshoot by at most their number - 1).
+    The parent process shows the progress bar, and when a worker dies (e.g. SIGKILL) fails its
+    running trial at once, queues its parameters again and starts a replacement worker.
+Counting
+    ``--trials N`` is the total: the command runs until the study holds N trials that are
+    COMPLETE or FAIL, not counting a failed trial whose parameters were queued again (its retry
+    takes its place), and until no trial is RUNNING. Running the command again with a larger N
+    continues the study.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import importlib.metadata
+import math
+import os
+import re
+import socket
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import optuna
+from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
+from optuna.trial import FrozenTrial, TrialState
+
+from geyer_env.controllers import params as pr
+from geyer_env.errors import ConfigError
+from geyer_env.fitness import Task
+from geyer_env.optimize import samplers as sm
+from geyer_env.optimize import space as spc
+
+STUDIES_DIR = Path("runs") / "studies"
+MAX_RETRY = 3
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+FINISHED = (TrialState.COMPLETE, TrialState.FAIL)
+
+
+class OptimizeError(RuntimeError):
+    """The study could not be run to its end (a worker failed); the message is one line."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    study: str
+    sampler: str
+    trials: int
+    target_speed: float
+    duration: float = 10.0
+    storage: str | None = None
+    workers: int = 1
+    params: str = "default"
+    space: str = "table1"
+    seed: int = 0
+    export: str | None = None
+    heartbeat: int = 5
+    quiet: bool = False
+
+
+# --------------------------------------------------------------------------- storage
+
+
+def check_study_name(name: str) -> None:
+    if not _NAME.match(name):
+        raise ConfigError(f"study name {name!r} must be 1-128 letters, digits, '_', '-' or '.', "
+                          "starting with a letter or digit")
+
+
+def default_db_path(study: str) -> Path:
+    return STUDIES_DIR / f"{study}.db"
+
+
+def storage_url(study: str, storage: str | None) -> str:
+    """The storage URL: ``--storage`` as given, or the study's default SQLite file."""
+    if storage:
+        return storage
+    return f"sqlite:///{default_db_path(study).resolve()}"
+
+
+def sqlite_file(url: str) -> Path | None:
+    """The database file of a ``sqlite:///FILE`` URL; None for other URLs."""
+    if not url.startswith("sqlite:"):
+        return None
+    try:
+        from sqlalchemy.engine import make_url
+
+        db = make_url(url).database
+    except Exception as e:  # noqa: BLE001 (any malformed URL is bad input)
+        raise ConfigError(f"malformed storage URL {url!r}: {e}") from None
+    if not db or db == ":memory:" or db.startswith("file::memory:"):
+        raise ConfigError(f"storage {url!r} is an in-memory SQLite database, which worker "
+                          "processes cannot share; give a file, e.g. sqlite:///runs/x.db")
+    return Path(db)
+
+
+def _redact(url: str) -> str:
+    try:
+        from sqlalchemy.engine import make_url
+
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # noqa: BLE001
+        return url
+
+
+def open_storage(url: str, heartbeat: int = 5) -> RDBStorage:
+    """An RDB storage with heartbeats and retries of stale trials; one-line error if it fails."""
+    kwargs: dict[str, Any] = {"pool_pre_ping": True}
+    if url.startswith("sqlite:"):
+        kwargs = {"connect_args": {"timeout": 60}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        try:
+            return RDBStorage(
+                url, engine_kwargs=kwargs, heartbeat_interval=int(heartbeat),
+                grace_period=3 * int(heartbeat),
+                heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(
+                    max_retry=MAX_RETRY))
+        except Exception as e:  # noqa: BLE001 (driver errors have no common base class)
+            reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise ConfigError(f"cannot open storage {_redact(url)}: {type(e).__name__}: "
+                              f"{reason}") from None
+
+
+def load_existing(study: str, storage: str | None, heartbeat: int = 5) -> optuna.Study:
+    """Load a study for reading (report, export) without creating anything."""
+    check_study_name(study)
+    url = storage_url(study, storage)
+    f = sqlite_file(url)
+    if f is not None and not f.is_file():
+        raise ConfigError(f"no study '{study}': {f} does not exist")
+    st = open_storage(url, heartbeat)
+    try:
+        return optuna.load_study(study_name=study, storage=st)
+    except KeyError:
+        raise ConfigError(f"no study '{study}' in {_redact(url)}") from None
+
+
+# --------------------------------------------------------------------------- counting
+
+
+def retried_numbers(trials: list[FrozenTrial]) -> set[int]:
+    """Numbers of failed trials whose parameters were queued again (their retry replaces them)."""
+    out: set[int] = set()
+    for t in trials:
+        out.update(t.system_attrs.get("retry_history", []))
+    return out
+
+
+def counts(study: optuna.Study) -> dict[str, Any]:
+    """Trials toward ``--trials`` (``counted``), by state, and the best value so far."""
+    trials = study.get_trials(deepcopy=False)
+    retried = retried_numbers(trials)
+    c = {"counted": 0, "running": 0, "complete": 0, "fail": 0, "waiting": 0, "best": None,
+         "best_number": None}
+    for t in trials:
+        if t.state == TrialState.RUNNING:
+            c["running"] += 1
+        elif t.state == TrialState.WAITING:
+            c["waiting"] += 1
+        elif t.state == TrialState.COMPLETE:
+            c["complete"] += 1
+            if t.value is not None and (c["best"] is None or t.value > c["best"]):
+                c["best"], c["best_number"] = t.value, t.number
+        elif t.state == TrialState.FAIL:
+            c["fail"] += 1
+        if t.state in (TrialState.COMPLETE, TrialState.FAIL, TrialState.RUNNING) \
+                and t.number not in retried:
+            c["counted"] += 1
+    return c
+
+
+def fail_and_retry(study: optuna.Study, trial: FrozenTrial, reason: str) -> None:
+    """Fail a RUNNING trial whose worker is gone and queue its parameters again."""
+    st = study._storage
+    try:
+        st.set_trial_user_attr(trial._trial_id, "fail_reason", reason)
+        if not st.set_trial_state_values(trial._trial_id, state=TrialState.FAIL):
+            return
+    except optuna.exceptions.UpdateFinishedTrialError:
+        return  # someone else finished it first
+    RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)(study, st.get_trial(trial._trial_id))
+
+
+def sweep_orphans(study: optuna.Study, grace: float, dead_workers: set[str] = frozenset()) \
+        -> int:
+    """Fail (and queue again) trials whose worker is gone; returns how many.
+
+    A RUNNING trial is orphaned when its worker is one of ``dead_workers`` (known dead), when
+    its heartbeat is older than the grace period (Optuna's check), or when it never got as far as
+    recording its worker and started more than ``grace`` seconds ago.
+    """
+    n = 0
+    now = _dt.datetime.now()
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        worker = t.user_attrs.get("worker")
+        if worker in dead_workers:
+            fail_and_retry(study, t, f"worker process {worker} died during the trial")
+            n += 1
+        elif worker is None and t.datetime_start is not None \
+                and (now - t.datetime_start).total_seconds() > grace:
+            fail_and_retry(study, t, "worker lost before the trial started")
+            n += 1
+    before = counts(study)["fail"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)
+    return n + counts(study)["fail"] - before
+
+
+# --------------------------------------------------------------------------- the trial
+
+
+def package_versions() -> dict[str, str]:
+    from geyer_env.summary import package_versions as base
+
+    out = base()
+    for name in ("optuna", "scikit-optimize", "scikit-learn", "cmaes", "sqlalchemy"):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def worker_token() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+class _Gate:
+    """The workers' shared lock around 'count the trials, create one'; never held for long."""
+
+    def __init__(self, lock: Any, timeout: float = 30.0) -> None:
+        self.lock, self.timeout, self.held = lock, timeout, False
+
+    def acquire(self) -> None:
+        # a worker killed while holding it must not stall the others: go on after the timeout
+        self.held = self.lock.acquire(timeout=self.timeout) if self.lock is not None else False
+
+    def release(self) -> None:
+        if self.held:
+            self.held = False
+            self.lock.release()
+
+
+def evaluate(params: pr.ReflexParams, task: Task) -> Any:
+    """One episode of the walker; the trial's value is its ``episode_return``."""
+    from geyer_env.simulation import Simulation
+
+    return Simulation(params, task=task).run(task.duration)
+
+
+def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler_name: str,
+                   gate: _Gate | None = None):
+    token = worker_token()
+
+    def objective(trial: optuna.Trial) -> float:
+        trial.set_user_attr("worker", token)
+        if gate is not None:
+            gate.release()  # the trial exists in the storage: other workers may count it now
+        values = {n: trial.suggest_float(n, r.low, r.high, log=r.log)
+                  for n, r in space.ranges.items()}
+        trial.set_user_attr("sampler", sampler_name)
+        try:
+            res = evaluate(start.with_values(**values), task)
+            if not math.isfinite(res.episode_return):
+                raise FloatingPointError(f"episode return is {res.episode_return}")
+        except Exception as e:
+            trial.set_user_attr("fail_reason", f"{type(e).__name__}: {e}"[:500])
+            raise
+        trial.set_user_attr("fell", bool(res.fell))
+        trial.set_user_attr("fall_reason", res.fall_reason)
+        trial.set_user_attr("time_alive_s", float(res.time_alive))
+        return float(res.episode_return)
+
+    return objective
+
+
+def run_trials(study: optuna.Study, objective_factory, n_target: int, lock: Any = None) -> None:
+    """Run trials one at a time until the study counts ``n_target`` (see :func:`counts`)."""
+    gate = _Gate(lock)
+    objective = objective_factory(gate)
+    while True:
+        gate.acquire()
+        try:
+            if counts(study)["counted"] >= n_target:
+                return
+            study.optimize(objective, n_trials=1, catch=(Exception,))
+        finally:
+            gate.release()
+
+
+@dataclasses.dataclass(frozen=True)
+class WorkerSpec:
+    url: str
+    study: str
+    heartbeat: int
+    sampler: str
+    seed: int
+    worker_seed: int
+    n_target: int
+    space: dict[str, list[Any]]
+    space_source: str
+    start: dict[str, Any]
+    start_name: str
+    task: tuple[float, float, float, float]
+
+
+def worker_main(spec: WorkerSpec, lock: Any) -> None:
+    """Entry point of a worker process."""
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+    try:
+        storage = open_storage(spec.url, spec.heartbeat)
+        space = spc.Space.from_attr(spec.space, source=spec.space_source)
+        start = pr.from_mapping(spec.start, name=spec.start_name)
+        task = Task(*spec.task)
+        sampler = sm.make_sampler(spec.sampler, seed=spec.seed, worker_seed=spec.worker_seed,
+                                  space=space.distributions(),
+                                  start=space.start_values(start))
+        study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
+        run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate),
+                   spec.n_target, lock)
+    except Exception as e:  # noqa: BLE001 (report one line, exit non-zero)
+        print(f"geyer-gait optimize: worker {os.getpid()}: error: {type(e).__name__}: {e}",
+              file=sys.stderr)
+        sys.exit(1)
+
+
+# --------------------------------------------------------------------------- the command
+
+
+def _task(cfg: Config) -> Task:
+    if not (0.0 < cfg.target_speed <= 5.0):
+        raise ConfigError(f"--target-speed {cfg.target_speed:g} m/s is outside (0, 5]")
+    if not (0.0 < cfg.duration <= 3600.0):
+        raise ConfigError(f"--duration {cfg.duration:g} s is outside (0, 3600]")
+    return Task(target_speed=cfg.target_speed, duration=cfg.duration)
+
+
+def _check_config(cfg: Config) -> None:
+    check_study_name(cfg.study)
+    sm.check_available(cfg.sampler)
+    if cfg.trials < 1:
+        raise ConfigError(f"--trials must be >= 1, got {cfg.trials}")
+    if not (1 <= cfg.workers <= 64):
+        raise ConfigError(f"--workers must be in 1..64, got {cfg.workers}")
+    if not (1 <= cfg.heartbeat <= 3600):
+        raise ConfigError(f"--heartbeat must be in 1..3600 s, got {cfg.heartbeat}")
+
+
+def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
+                  space: spc.Space) -> None:
+    """A study keeps its task and starting set; its space may change, but not a log flag."""
+    from geyer_env import MODEL_VERSION
+
+    a = study.user_attrs
+    for key, now, flag in (("target_speed_m_s", task.target_speed, "--target-speed"),
+                           ("duration_s", task.duration, "--duration")):
+        if key in a and float(a[key]) != float(now):
+            raise ConfigError(f"study '{study.study_name}' was created with {flag} {a[key]:g}; "
+                              f"got {now:g} (its trial values would not be comparable)")
+    if "start_reflex" in a and (a["start_reflex"] != start.reflex
+                                or a.get("start_options") != start.options):
+        raise ConfigError(f"study '{study.study_name}' started from the set "
+                          f"'{a.get('params')}'; --params {start.name} differs from it")
+    if a.get("model_version", MODEL_VERSION) != MODEL_VERSION:
+        raise ConfigError(f"study '{study.study_name}' was run with model "
+                          f"{a['model_version']}; this is {MODEL_VERSION}")
+    past: dict[str, Any] = {}
+    for t in study.get_trials(deepcopy=False):
+        past.update(t.distributions)
+    spc.check_against_study(space, past)
+
+
+def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexParams,
+            task: Task, space: spc.Space) -> optuna.Study:
+    from geyer_env import MODEL_VERSION
+
+    study = optuna.create_study(study_name=study_name, storage=storage, direction="maximize")
+    attrs = {
+        "target_speed_m_s": task.target_speed, "duration_s": task.duration,
+        "w_speed": task.w_speed, "w_effort": task.w_effort,
+        "params": start.name, "params_source": start.source,
+        "start_reflex": start.reflex, "start_options": start.options,
+        "seed": cfg.seed, "model_version": MODEL_VERSION, "versions": package_versions(),
+        "created": _dt.datetime.now().isoformat(timespec="seconds"),
+        "space_history": [],
+    }
+    for k, v in attrs.items():
+        study.set_user_attr(k, v)
+    return study
+
+
+def _record_run(study: optuna.Study, cfg: Config, space: spc.Space, n_before: int) -> None:
+    a = study.user_attrs
+    if a.get("space") != space.to_attr():
+        hist = list(a.get("space_history", []))
+        hist.append({"from_trial": n_before, "source": space.source, "space": space.to_attr()})
+        study.set_user_attr("space_history", hist)
+        study.set_user_attr("space", space.to_attr())
+        study.set_user_attr("space_source", space.source)
+    runs = list(a.get("runs", []))
+    runs.append({"sampler": cfg.sampler, "seed": cfg.seed, "workers": cfg.workers,
+                 "trials": cfg.trials, "space": space.source,
+                 "started": _dt.datetime.now().isoformat(timespec="seconds"),
+                 "versions": package_versions()})
+    study.set_user_attr("runs", runs)
+
+
+class _Bar:
+    def __init__(self, total: int, initial: int, name: str, quiet: bool) -> None:
+        self.bar = None
+        if not quiet:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=min(initial, total), unit="trial",
+                            desc=f"study {name}", file=sys.stderr, dynamic_ncols=True)
+
+    def update(self, c: dict[str, Any]) -> None:
+        if self.bar is None:
+            return
+        self.bar.n = min(c["counted"] - c["running"], self.bar.total)
+        best = "-" if c["best"] is None else f"{c['best']:.3f}"
+        self.bar.set_postfix_str(f"best {best}, running {c['running']}, failed {c['fail']}",
+                                 refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
+               start: pr.ReflexParams, task: Task, round_no: int, bar: _Bar) -> list[str]:
+    """Start the workers and supervise them until they all exit; returns their errors."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    lock = ctx.Lock()
+    n_before = len(study.get_trials(deepcopy=False))
+    base = dict(url=url, study=cfg.study, heartbeat=cfg.heartbeat, sampler=cfg.sampler,
+                seed=cfg.seed, n_target=cfg.trials, space=space.to_attr(),
+                space_source=space.source, start={"reflex": start.reflex,
+                                                  "options": start.options},
+                start_name=start.name,
+                task=(task.target_speed, task.duration, task.w_speed, task.w_effort))
+    host = socket.gethostname()
+    spawned = 0
+
+    def spawn() -> Any:
+        nonlocal spawned
+        spec = WorkerSpec(worker_seed=sm._seed(cfg.seed, n_before, round_no, spawned), **base)
+        spawned += 1
+        p = ctx.Process(target=worker_main, args=(spec, lock), daemon=False)
+        p.start()
+        return p
+
+    procs = [spawn() for _ in range(cfg.workers)]
+    errors: list[str] = []
+    max_spawn = 3 * cfg.workers
+    try:
+        while procs:
+            time.sleep(0.25)
+            for p in list(procs):
+                if p.is_alive():
+                    continue
+                p.join()
+                procs.remove(p)
+                if p.exitcode == 0:
+                    continue
+                sweep_orphans(study, 3 * cfg.heartbeat, {f"{host}:{p.pid}"})
+                if p.exitcode < 0 and spawned < max_spawn:
+                    procs.append(spawn())  # killed by a signal: replace it
+                else:
+                    errors.append(f"worker {p.pid} exited with status {p.exitcode}")
+            bar.update(counts(study))
+    except BaseException:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.join()
+        sweep_orphans(study, 3 * cfg.heartbeat, {f"{host}:{p.pid}" for p in procs})
+        raise
+    return errors
+
+
+def optimize(cfg: Config) -> dict[str, Any]:
+    """Run (or continue) the study to ``cfg.trials`` trials; returns a summary dict."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    _check_config(cfg)
+    task = _task(cfg)
+    start = pr.load(cfg.params)
+    space = spc.load(cfg.space)
+    if cfg.export:
+        export_path = Path(cfg.export)
+        if export_path.is_dir():
+            raise ConfigError(f"--export {cfg.export} is a folder; give a .toml file path")
+    url = storage_url(cfg.study, cfg.storage)
+    db = sqlite_file(url)
+    if db is not None and not db.is_file():
+        space.check_start(start)  # a new study: its first trial is the starting set
+        if cfg.storage is None:
+            db.parent.mkdir(parents=True, exist_ok=True)
+        elif not db.parent.is_dir():
+            raise ConfigError(f"cannot open storage {url}: folder {db.parent} does not exist")
+    storage = open_storage(url, cfg.heartbeat)
+    try:
+        study = optuna.load_study(study_name=cfg.study, storage=storage)
+        _check_resume(study, start, task, space)
+    except KeyError:
+        space.check_start(start)
+        study = _create(cfg.study, storage, cfg, start, task, space)
+    n_before = len(study.get_trials(deepcopy=False))
+    _record_run(study, cfg, space, n_before)
+    if not study.user_attrs.get("start_enqueued"):
+        study.enqueue_trial(space.start_values(start), user_attrs={"role": "start"})
+        study.set_user_attr("start_enqueued", True)
+
+    grace = 3 * cfg.heartbeat
+    c = counts(study)
+    bar = _Bar(cfg.trials, c["counted"] - c["running"], cfg.study, cfg.quiet)
+    rounds = 0
+    try:
+        while True:
+            sweep_orphans(study, grace)
+            c = counts(study)
+            bar.update(c)
+            if c["counted"] < cfg.trials:
+                before = c["complete"] + c["fail"]
+                errors = _run_round(cfg, url, study, space, start, task, rounds, bar)
+                rounds += 1
+                c = counts(study)
+                if errors and c["complete"] + c["fail"] == before:
+                    raise OptimizeError("; ".join(errors) + " (see the messages above)")
+                if rounds > 10 + cfg.trials:
+                    raise OptimizeError("the study makes no progress")
+                continue
+            if c["running"] == 0:
+                break
+            time.sleep(min(1.0, cfg.heartbeat))  # trials of a killed run: wait till stale
+    finally:
+        bar.close()
+    c = counts(study)
+    out = {"study": cfg.study, "storage": _redact(url), **c}
+    if cfg.export:
+        out["export"] = str(export_best(study, cfg.export, start))
+    return out
+
+
+# --------------------------------------------------------------------------- export
+
+
+def best_params(study: optuna.Study, start: pr.ReflexParams | None = None) \
+        -> tuple[pr.ReflexParams, FrozenTrial]:
+    """The best trial's full parameter set (starting set + the trial's sampled values)."""
+    done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+            if t.value is not None]
+    if not done:
+        raise ConfigError(f"study '{study.study_name}' has no completed trial to export")
+    best = max(done, key=lambda t: (t.value, -t.number))
+    a = study.user_attrs
+    if start is None:
+        start = pr.from_mapping({"reflex": a["start_reflex"], "options": a["start_options"]},
+                                name=a.get("params", "start"))
+    return start.with_values(**best.params), best
+
+
+def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | None = None) \
+        -> Path:
+    """Write the best trial's parameters as a TOML file that ``simulate --params`` reads."""
+    params, best = best_params(study, start)
+    a = study.user_attrs
+    path = Path(path)
+    header = (f"Best trial of study '{study.study_name}' (geyer-gait optimize): trial "
+              f"{best.number}, fitness {best.value:.6f}\n"
+              f"target speed {a.get('target_speed_m_s')} m/s, duration {a.get('duration_s')} s,"
+              f" starting set '{a.get('params')}', sampler {best.user_attrs.get('sampler', '?')}"
+              f", model {a.get('model_version')}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(params.to_toml(header))
+    pr.load(path)  # it must read back
+    return path
