@@ -73,7 +73,7 @@ class Run:
         return self.path.resolve().name
 
 
-def load_run(run_dir: str | Path) -> Run:
+def load_run(run_dir: str | Path, required: tuple[str, ...] = REQUIRED) -> Run:
     """Read ``RUN_DIR/timeseries.csv`` (and ``summary.json`` if present).
 
     Raises ConfigError naming what is missing: the folder, the time series, or its columns.
@@ -94,7 +94,7 @@ def load_run(run_dir: str | Path) -> Run:
     if data.shape[0] < 2 or data.shape[1] != len(header):
         raise ConfigError(f"{csv} has {data.shape[0]} rows of {data.shape[1]} values for "
                           f"{len(header)} columns; need a recorded time series")
-    missing = [c for c in REQUIRED if c not in header]
+    missing = [c for c in required if c not in header]
     if missing:
         raise ConfigError(f"{csv} lacks the columns {', '.join(missing[:6])}"
                           + (f" (and {len(missing) - 6} more)" if len(missing) > 6 else ""))
