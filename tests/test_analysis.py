@@ -254,6 +254,20 @@ def test_reference_comparison_picks_the_nearest_speed_and_scores_curves(analysed
                     and x["side"] == "both"])))
 
 
+def test_a_runs_own_cycles_csv_as_reference_scores_perfectly(walk: Path, analysed: dict,
+                                                               tmp_path: Path):
+    import shutil
+
+    ref = tmp_path / "own.csv"
+    shutil.copy(walk / "cycles.csv", ref)
+    assert main(["analyze", str(walk), "--reference", str(ref), "--no-figures"]) == 0
+    scores = json.loads((walk / "metrics.json").read_text())["reference"]["curves"]
+    for var in ("hip_flexion_deg", "knee_flexion_deg", "ankle_power_W_per_kg"):
+        assert scores[var]["rms"] == pytest.approx(0.0, abs=1e-4)
+        assert scores[var]["r"] == pytest.approx(1.0) and scores[var]["pct_within_1sd"] == 100
+    assert main(["analyze", str(walk), "--no-figures"]) == 0  # restore the default reference
+
+
 def test_score_curve_by_value():
     mean, sd = np.zeros(101), np.ones(101)
     s = rf.score_curve(np.linspace(-2, 2, 101), mean, sd)

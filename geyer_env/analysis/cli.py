@@ -88,7 +88,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         sc = ref["curves"]
         knee = sc.get("knee_flexion_deg")
         line += f"; vs {ref['name']}"
-        if knee:
+        if knee and knee["r"] is not None:
             line += f" knee flexion RMS {knee['rms']:.1f} deg r {knee['r']:.2f}"
     print(line + f"; results in {args.run_dir}")
     return 0

@@ -97,6 +97,8 @@ def load_tidy(path: str | Path, side: str | None = None) -> Reference:
         if missing:
             raise ConfigError(f"reference {path} lacks the columns {', '.join(missing)} (a tidy "
                               f"CSV has {', '.join(TIDY_COLUMNS)})")
+        if side is None and "side" in cols:
+            side = "both"  # a cycles.csv: the pooled legs
         rows: dict[str, dict[int, tuple[float, float]]] = {}
         for r in reader:
             if side is not None and "side" in r and r["side"] != side:
