@@ -32,9 +32,13 @@ def _rss_mb() -> float:
 
 
 def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
-            timestep: float | None = None, memory_check_s: float = 30.0) -> dict:
-    """Median microseconds per step of the bare and the full step, and derived ratios."""
-    sim = Simulation(params, timestep=timestep)
+            timestep: float | None = None, memory_check_s: float = 30.0,
+            contact: str = "mujoco") -> dict:
+    """Median microseconds per step of the bare and the full step, and derived ratios.
+
+    With ``contact="geyer"`` the bare step has no contact at all (the law lives in the kernel).
+    """
+    sim = Simulation(params, timestep=timestep, contact=contact)
     dt = sim.dt
     sim.run(0.2)  # compile / load the kernel
     model = sim.model
@@ -71,6 +75,7 @@ def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
     rss1 = _rss_mb()
     return {
         "timestep_s": dt,
+        "contact": contact,
         "bare_us_per_step": b,
         "full_us_per_step": f,
         "full_over_bare": f / b,

@@ -51,6 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="target speed of the fitness [m/s] (default 1.3)")
     s.add_argument("--seed", type=int, default=0,
                    help="seed, stored with the results (the healthy model is deterministic)")
+    s.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
+                   help="ground contact: MuJoCo's soft contact (default) or Geyer's own law "
+                        "(needs --timestep <= 2e-05; that is its default)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
 
     b = sub.add_parser("bench", help="time a bare mj_step against the full step")
@@ -61,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--timestep", type=_positive("--timestep"), default=None,
                    help="physics time step in s (default: the model's)")
     b.add_argument("--params", default="default", help="parameter set to walk with")
+    b.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
+                   help="ground contact model (default mujoco)")
     b.add_argument("--memory-check", type=float, default=30.0,
                    help="simulated seconds of the memory check (0 = skip; default 30)")
 
@@ -107,7 +112,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     params = pr.load(args.params)
     task = Task(target_speed=args.target_speed, duration=args.duration)
-    sim = Simulation(params, timestep=args.timestep, task=task)
+    sim = Simulation(params, timestep=args.timestep, task=task, contact=args.contact)
     dt = sim.dt
     if args.record_hz > 1.0 / dt + 1e-9:
         raise ConfigError(f"--record-hz {args.record_hz:g} exceeds the simulation rate "
@@ -142,6 +147,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "duration_requested_s": args.duration,
         "timestep_s": dt,
+        "contact": args.contact,
         "target_speed_m_s": args.target_speed,
         "record_hz": 1.0 / (every * dt),
         "model_version": MODEL_VERSION,
@@ -177,7 +183,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.repeats < 1:
         raise ConfigError(f"--repeats must be >= 1, got {args.repeats}")
     r = measure(duration=args.duration, repeats=args.repeats, params=args.params,
-                timestep=args.timestep, memory_check_s=args.memory_check)
+                timestep=args.timestep, memory_check_s=args.memory_check,
+                contact=args.contact)
     if args.json:
         print(json.dumps(r))
     else:

@@ -50,7 +50,7 @@ class WalkerEnv(gym.Env):
     def __init__(self, params: pr.ReflexParams | str = "default", target_speed: float = 1.3,
                  max_episode_seconds: float = 10.0, timestep: float | None = None,
                  w_speed: float = 0.3, w_effort: float = 0.2, render_mode: str | None = None,
-                 width: int = 640, height: int = 480) -> None:
+                 width: int = 640, height: int = 480, contact: str = "mujoco") -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
@@ -62,7 +62,7 @@ class WalkerEnv(gym.Env):
                               "(the model's offscreen buffer)")
         self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
                          w_speed=w_speed, w_effort=w_effort)
-        self.sim = Simulation(params, timestep=timestep, task=self.task)
+        self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact)
         self.render_mode = render_mode
         self.width, self.height = width, height
         self._renderer: mujoco.Renderer | None = None
@@ -81,6 +81,7 @@ class WalkerEnv(gym.Env):
         self._no_gait = np.zeros(32)
         self._no_steps = np.zeros(15, dtype=np.int64)
         self._lm = np.zeros(7)
+        self._cwork = np.zeros((4, 4))
 
     @property
     def dt(self) -> float:
@@ -89,14 +90,16 @@ class WalkerEnv(gym.Env):
     def reflex_policy(self) -> ReflexPolicy:
         """The reflex controller of this env's parameter set, as a fresh policy."""
         b = self.sim.biped
-        return ReflexPolicy(self.sim.params, self.sim.dt, b.body_weight, b.hat_weight)
+        return ReflexPolicy(self.sim.params, self.sim.dt, b.body_weight, b.hat_weight,
+                            grf_lag=self.sim.grf_lag)
 
     def _sense(self) -> None:
         s, d, b = self.sim, self.sim.data, self.sim.biped
         mujoco.mj_step1(s.model, d)
         kn.sense(d.qpos, d.qvel, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
                  d.subtree_com, s.model.body_mass, b.index, s.mus, s.geometry, s.l_mtu_ref,
-                 s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment, self._lm)
+                 s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment, self._lm, s.cp,
+                 s.cstate, self._cwork)
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -124,6 +127,8 @@ class WalkerEnv(gym.Env):
                self._no_buf, self._no_gait, b.joint_inertia, s.limits,
                bool(s.params.options["joint_limit_damping_cap"]), d.qfrc_applied, b.index,
                self._task_vec)
+        kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos, d.xfrc_applied,
+                         b.index)
         reward = float(s.aux[kn.A_REWARD])
         terms = (s.aux[kn.A_R_ALIVE], s.aux[kn.A_R_SPEED], s.aux[kn.A_R_EFFORT])
         mujoco.mj_step2(s.model, d)

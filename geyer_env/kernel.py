@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit, types
 
 from geyer_env import observation as ob
+from geyer_env.contact import C_MODEL, point_force, update_mode
 from geyer_env.controllers.reflex import (
     G_STANCE,
     G_THETA_TO,
@@ -70,10 +71,14 @@ CONTACT_N = 1.0
 
 @njit(cache=True)
 def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass, idx,
-          mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm) -> None:
+          mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
+          cwork) -> None:
     """Fill ``obs`` and the sensing part of ``aux`` from the current state; set aux[A_DONE].
 
-    ``lm`` is a scratch array of 7 floats (MTU lengths of one leg).
+    ``lm`` is a scratch array of 7 floats (MTU lengths of one leg). Ground forces come from
+    MuJoCo's contact sensors (previous step) or, with Geyer's contact (cp[C_MODEL] == 1), from
+    :func:`geyer_env.contact.point_force` at the current state; ``cstate`` (4, 2) holds each
+    point's stick/slip mode and anchor, ``cwork`` (4, 4) receives x, vx, Fx, Fz per point.
     """
     for leg in range(2):
         for j in range(3):
@@ -112,20 +117,6 @@ def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, bod
             effort += f_norm
     aux[A_EFFORT] = effort / 14.0
 
-    for leg in range(2):
-        fx = 0.0
-        fz = 0.0
-        for p in range(2):
-            a = idx[I_GRF + 2 * leg + p]
-            aux[A_GRF + 4 * leg + 2 * p] = sensordata[a]
-            aux[A_GRF + 4 * leg + 2 * p + 1] = sensordata[a + 2]
-            fx += sensordata[a]
-            fz += sensordata[a + 2]
-        obs[ob.LOAD + leg] = fz / bw
-        obs[ob.GRF + leg] = math.sqrt(fx * fx + fz * fz) / bw
-        aux[A_CONTACT + leg] = 1.0 if fz > CONTACT_N else 0.0
-        obs[ob.ANKLE_X + leg] = xpos[idx[I_FOOT + leg], 0] - xpos[idx[I_HAT], 0]
-
     # whole-body COM: position from MuJoCo's subtree COM of the HAT (the root of the tree),
     # velocity as the mass-weighted velocity of the body COMs (cvel is given at that point)
     hat = idx[I_HAT]
@@ -146,6 +137,37 @@ def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, bod
     aux[A_COM + 1] = cz
     aux[A_COM + 2] = px / mass
     aux[A_COM + 3] = pz / mass
+    for leg in range(2):
+        fx = 0.0
+        fz = 0.0
+        for p in range(2):
+            pt = 2 * leg + p
+            if cp[C_MODEL] == 1.0:
+                site = idx[I_SITE + pt]
+                foot = idx[I_FOOT + leg]
+                x = site_xpos[site, 0]
+                z = site_xpos[site, 2]
+                wy = cvel[foot, 1]
+                vx = cvel[foot, 3] + wy * (z - cz)
+                vz = cvel[foot, 5] - wy * (x - cx)
+                f_x, f_z = point_force(z, vz, x, vx, cstate[pt, 0], cstate[pt, 1], cp)
+                cwork[pt, 0] = x
+                cwork[pt, 1] = vx
+                cwork[pt, 2] = f_x
+                cwork[pt, 3] = f_z
+            else:
+                a = idx[I_GRF + pt]
+                f_x = sensordata[a]
+                f_z = sensordata[a + 2]
+            aux[A_GRF + 2 * pt] = f_x
+            aux[A_GRF + 2 * pt + 1] = f_z
+            fx += f_x
+            fz += f_z
+        obs[ob.LOAD + leg] = fz / bw
+        obs[ob.GRF + leg] = math.sqrt(fx * fx + fz * fz) / bw
+        aux[A_CONTACT + leg] = 1.0 if fz > CONTACT_N else 0.0
+        obs[ob.ANKLE_X + leg] = xpos[idx[I_FOOT + leg], 0] - xpos[idx[I_HAT], 0]
+
     aux[A_HIP] = qpos[idx[I_QPOS]]
     aux[A_HIP + 1] = qpos[idx[I_QPOS + 1]]
     aux[A_HIP + 2] = qvel[idx[I_DOF]]
@@ -217,6 +239,36 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     aux[A_R_EFFORT] = effort
 
 
+@njit(cache=True)
+def apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx) -> None:
+    """Geyer contact: put this step's point forces on the feet, then update stick/slip modes.
+
+    Each foot gets the summed force and its moment about the foot's COM in ``xfrc_applied``
+    (overwritten every step). Does nothing with MuJoCo's contact.
+    """
+    if cp[C_MODEL] != 1.0:
+        return
+    for leg in range(2):
+        foot = idx[I_FOOT + leg]
+        fx = 0.0
+        fz = 0.0
+        ty = 0.0
+        for p in range(2):
+            pt = 2 * leg + p
+            site = idx[I_SITE + pt]
+            rx = site_xpos[site, 0] - xipos[foot, 0]
+            rz = site_xpos[site, 2] - xipos[foot, 2]
+            fx += cwork[pt, 2]
+            fz += cwork[pt, 3]
+            ty += rz * cwork[pt, 2] - rx * cwork[pt, 3]
+            update_mode(cwork[pt, 2], cwork[pt, 3], cwork[pt, 0], cwork[pt, 1], cstate, pt, cp)
+        for k in range(6):
+            xfrc[foot, k] = 0.0
+        xfrc[foot, 0] = fx
+        xfrc[foot, 2] = fz
+        xfrc[foot, 4] = ty
+
+
 # ---- MuJoCo C functions called from compiled code -----------------------------------------------
 _LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__),
                                 f"libmujoco.so.{mujoco.__version__}"))
@@ -247,7 +299,8 @@ MJ_STEP2 = _MjFunction("mj_step2")
 def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordata, xpos,
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
-              limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full):
+              limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
+              cstate, xfrc):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
@@ -256,6 +309,7 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
     """
     no_stim = np.zeros(14)
     lm = np.empty(7)
+    cwork = np.zeros((4, 4))
     total = 0.0
     n_obs = obs.shape[0]
     n_aux = aux.shape[0]
@@ -266,11 +320,13 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
         t = k * dt
         step1(m_ptr, d_ptr)
         sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass, idx,
-              mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm)
+              mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
+              cwork)
         if aux[A_DONE] != 0.0:
             return s, int(aux[A_DONE]), total
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,
             dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task)
+        apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx)
         total += aux[A_REWARD]
         if grf_full.shape[0] > 0:
             grf_full[s, 0] = obs[ob.LOAD]

@@ -114,11 +114,12 @@ INITIAL_SPEED = 1.3  # m/s, all segments
 
 
 def initial_state(biped: Biped, data: mujoco.MjData, trunk_pitch_deg: float = 0.0,
-                  speed: float = INITIAL_SPEED) -> None:
+                  speed: float = INITIAL_SPEED, clearance: float | None = None) -> None:
     """Put ``data`` into the GH10 initial state (spec 1.4).
 
     Joint angles from INITIAL_PHI_DEG, zero joint rates, every segment moving forward at
-    ``speed``, trunk pitch as given, and the lowest left contact sphere just touching the floor.
+    ``speed``, trunk pitch as given, and the lowest left contact point ``clearance`` above the
+    floor (default: the sphere radius, so the sphere just touches; 0 for Geyer's point contact).
     """
     m, idx = biped.model, biped.index
     mujoco.mj_resetData(m, data)
@@ -130,7 +131,9 @@ def initial_state(biped: Biped, data: mujoco.MjData, trunk_pitch_deg: float = 0.
     data.qpos[idx[I_QPOS + 1]] = 0.0
     mujoco.mj_kinematics(m, data)
     lowest = min(data.site_xpos[idx[I_SITE + 2 + p], 2] for p in range(2))
-    data.qpos[idx[I_QPOS + 1]] = -lowest + biped.contact_radius
+    if clearance is None:
+        clearance = biped.contact_radius
+    data.qpos[idx[I_QPOS + 1]] = -lowest + clearance
     data.qvel[:] = 0.0
     data.qvel[idx[I_DOF + 0]] = speed
     mujoco.mj_forward(m, data)

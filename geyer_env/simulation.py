@@ -17,6 +17,7 @@ import numpy as np
 
 from geyer_env import kernel as kn
 from geyer_env import observation as ob
+from geyer_env.contact import GEYER_MAX_DT, contact_vector
 from geyer_env.controllers import params as pr
 from geyer_env.controllers import reflex
 from geyer_env.errors import ConfigError
@@ -68,13 +69,27 @@ class Simulation:
     """The GH10 walker driven by its reflex controller, stepped in compiled code."""
 
     def __init__(self, params: pr.ReflexParams | str = "default", timestep: float | None = None,
-                 task: Task | None = None, termination: np.ndarray | None = None) -> None:
+                 task: Task | None = None, termination: np.ndarray | None = None,
+                 contact: str = "mujoco") -> None:
         self.params = pr.load(params) if isinstance(params, str) else params
         if timestep is not None and not (1e-5 <= timestep <= 2e-3):
             raise ConfigError(f"timestep = {timestep} s is outside its allowed range "
                               "[1e-05, 0.002]")
+        self.contact = contact
+        self.cp = contact_vector(contact)
+        if contact == "geyer":
+            if timestep is None:
+                timestep = GEYER_MAX_DT
+            elif timestep > GEYER_MAX_DT:
+                raise ConfigError(f"timestep = {timestep} s is too large for contact 'geyer': "
+                                  f"its explicit law needs <= {GEYER_MAX_DT} s")
         self.biped = load_biped(timestep)
         self.model = self.biped.model
+        if contact == "geyer":  # the spheres stop colliding; the kernel computes the contact
+            spheres = self.model.geom_contype == 2
+            self.model.geom_contype[spheres] = 0
+            self.model.geom_conaffinity[spheres] = 0
+        self.cp = contact_vector(contact, self.biped.body_weight)
         self.data = mujoco.MjData(self.model)
         self.task = task or Task()
         self.term = (kn.DEFAULT_TERMINATION if termination is None else termination).copy()
@@ -89,15 +104,22 @@ class Simulation:
     def dt(self) -> float:
         return self.biped.dt
 
+    @property
+    def grf_lag(self) -> int:
+        """Steps by which ground forces reach the controller late (see controllers.reflex)."""
+        return 1 if self.contact == "mujoco" else 0
+
     def reset(self) -> None:
         """GH10 initial state; A = 0.01, tendons exactly slack, empty delay lines."""
         self.rp = self.params.reflex_vector()
         self.ro = self.params.option_vector()
         initial_state(self.biped, self.data,
-                      trunk_pitch_deg=self.params.options["initial_trunk_pitch_deg"])
+                      trunk_pitch_deg=self.params.options["initial_trunk_pitch_deg"],
+                      clearance=self.biped.contact_radius if self.contact == "mujoco" else 0.0)
         self.mstate = initial_muscle_state(self.biped, self.data, self.mus, self.geometry,
                                            self.l_mtu_ref)
-        self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro)
+        self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro, self.grf_lag)
+        self.cstate = np.zeros((4, 2))  # Geyer contact: (sticking, anchor x) per point
         self.obs = np.zeros(ob.SIZE)
         self.aux = np.zeros(kn.N_AUX)
         self.aux[kn.A_STIM:kn.A_STIM + 14] = 0.01  # pre-stimulation before the first step
@@ -137,7 +159,8 @@ class Simulation:
                 self.mus, self.geometry, self.l_mtu_ref, self.mstate, b.body_weight,
                 b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
                 self.gait, b.joint_inertia, self.limits, limit_cap, self.task.vector(),
-                self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view)
+                self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
+                self.cp, self.cstate, d.xfrc_applied)
             done += steps
             total += ret
             if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
