@@ -1,4 +1,5 @@
-"""Command line: ``geyer-gait simulate``, ``bench``, ``optimize`` and ``study-report``."""
+"""Command line: ``geyer-gait simulate``, ``bench``, ``optimize``, ``study-report``,
+``analyze``, ``compare`` and ``render``."""
 
 from __future__ import annotations
 
@@ -97,6 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--storage", default=None, help="Optuna storage URL (default: sqlite file "
                    "runs/studies/NAME.db)")
     r.add_argument("--out", default=None, help="output folder (default runs/studies/NAME)")
+    from geyer_env.analysis.cli import add_subcommands
+
+    add_subcommands(sub)
     return p
 
 
@@ -226,6 +230,9 @@ def main(argv: list[str] | None = None) -> int:
 
     commands = {"simulate": cmd_simulate, "bench": cmd_bench, "optimize": cmd_optimize,
                 "study-report": cmd_study_report}
+    from geyer_env.analysis import cli as analysis_cli
+
+    commands.update(dict.fromkeys(analysis_cli.COMMANDS, analysis_cli.run))
     try:
         return commands[args.command](args)
     except ConfigError as e:
