@@ -134,7 +134,8 @@ def plot_parameters(study: optuna.Study, path: Path) -> None:
         [n for n in REFLEX_NAMES if any(n in t.params for t in done)]
     ncol = min(4, max(1, len(names)))
     nrow = max(1, math.ceil(len(names) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 2.8 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.4 * ncol + 1.0, 2.5 * nrow + 0.6),
+                             squeeze=False, layout="constrained")
     n_max = max([t.number for t in done], default=1)
     best = max(done, key=lambda t: t.value) if done else None
     sc = None

@@ -16,6 +16,8 @@ the sampler still proposes model-based points, so a breaking upgrade fails CI.
 from __future__ import annotations
 
 import math
+import time
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -134,8 +136,6 @@ class GbrtEiSampler(BaseSampler):
     def _propose(self, space: dict[str, FloatDistribution], X: list[list[float]],
                  y: list[float], pending: list[list[float]], trial: FrozenTrial,
                  study: Study) -> dict[str, Any]:
-        import warnings
-
         from skopt import Optimizer
         from skopt.space import Real
 
@@ -146,12 +146,14 @@ class GbrtEiSampler(BaseSampler):
                         acq_optimizer_kwargs={"n_points": self._n_candidates},
                         random_state=_seed(self._seed, trial.number))
         lie = max(y)  # the worst value so far (skopt minimises)
+        t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             opt.tell(X + pending, y + [lie] * len(pending))
             x = opt.ask()
         study._storage.set_trial_system_attr(
-            trial._trial_id, GBRT_ATTR, {"n_fit": len(X), "n_pending": len(pending)})
+            trial._trial_id, GBRT_ATTR, {"n_fit": len(X), "n_pending": len(pending),
+                                         "seconds": round(time.perf_counter() - t0, 4)})
         return {n: float(min(max(v, d.low), d.high)) for (n, d), v in zip(space.items(), x,
                                                                            strict=True)}
 
@@ -204,38 +206,55 @@ class FixedSpaceSampler(BaseSampler):
 
 
 def check_available(name: str) -> None:
-    """Fail early, with one line, when a sampler's package is missing or broken."""
+    """Fail early, with one line, when a sampler is unknown or its package is missing.
+
+    Only looks the packages up (importing scikit-optimize costs ~1.5 s; the workers do it).
+    """
+    import importlib.util
+
     if name not in SAMPLERS:
         raise ConfigError(f"unknown sampler '{name}'; choose one of {', '.join(SAMPLERS)}")
-    if name == "cmaes":
-        try:
-            import cmaes  # noqa: F401
-        except ImportError:
-            raise ConfigError("sampler cmaes needs the 'cmaes' package (pip install cmaes)") \
-                from None
-    if name == "gbrt-ei":
-        try:
-            apply_skopt_shim()
-        except ImportError as e:
-            raise ConfigError(f"sampler gbrt-ei needs scikit-optimize 0.10.2 and scikit-learn "
-                              f"({e})") from None
+    needs = {"cmaes": ("cmaes",), "gbrt-ei": ("skopt", "sklearn")}.get(name, ())
+    for module in needs:
+        if importlib.util.find_spec(module) is None:
+            package = {"skopt": "scikit-optimize==0.10.2", "sklearn": "scikit-learn"}.get(
+                module, module)
+            raise ConfigError(f"sampler {name} needs the package {package} (pip install "
+                              f"'{package}')")
+
+
+def space_key(space: dict[str, FloatDistribution]) -> str:
+    """A short fingerprint of a space (names, ranges, scales)."""
+    import hashlib
+
+    text = repr(sorted((n, d.low, d.high, d.log) for n, d in space.items()))
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
 
 
 def make_sampler(name: str, *, seed: int, worker_seed: int, space: dict[str, FloatDistribution],
-                 start: dict[str, float]) -> BaseSampler:
+                 start: dict[str, float], x0: dict[str, float] | None = None) -> BaseSampler:
     """The sampler ``name`` for one worker.
 
     ``seed`` is the study's seed; ``worker_seed`` differs between workers and between runs of
-    one study, so that workers never draw the same random sequence.
+    one study, so that workers never draw the same random sequence. ``start``: the starting
+    set's values; ``x0``: where CMA-ES centres its first generation (default ``start``; the
+    command passes the best trial so far). CMA-ES keeps its state per space: after a range
+    changes it starts a new search distribution at ``x0`` (its state cannot be carried into
+    other bounds or dimensions).
     """
     check_available(name)
     if name == "tpe":
         return FixedSpaceSampler(optuna.samplers.TPESampler(
             seed=worker_seed, constant_liar=True, multivariate=True), space)
     if name == "cmaes":
-        x0 = {n: v for n, v in start.items() if n in space}
-        return FixedSpaceSampler(optuna.samplers.CmaEsSampler(
-            x0=x0 or None, seed=worker_seed, warn_independent_sampling=False), space)
+        centre = {n: float(min(max((x0 or start).get(n, start.get(n, (d.low + d.high) / 2)),
+                                   d.low), d.high)) for n, d in space.items()}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)  # x0: deprecated, kept until 6.0
+            cma = optuna.samplers.CmaEsSampler(x0=centre, seed=worker_seed,
+                                               warn_independent_sampling=False)
+        cma._attr_prefix = f"cma:{space_key(space)}:"  # one CMA-ES state per space
+        return FixedSpaceSampler(cma, space)
     if name == "random":
         return RandomSampler(seed=worker_seed)
     return GbrtEiSampler(space, seed=seed, fill=start, independent_seed=worker_seed)

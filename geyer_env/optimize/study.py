@@ -129,7 +129,7 @@ def open_storage(url: str, heartbeat: int = 5) -> RDBStorage:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         try:
-            return RDBStorage(
+            storage = RDBStorage(
                 url, engine_kwargs=kwargs, heartbeat_interval=int(heartbeat),
                 grace_period=3 * int(heartbeat),
                 heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(
@@ -138,6 +138,24 @@ def open_storage(url: str, heartbeat: int = 5) -> RDBStorage:
             reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise ConfigError(f"cannot open storage {_redact(url)}: {type(e).__name__}: "
                               f"{reason}") from None
+    if url.startswith("sqlite:"):
+        _sqlite_wal(storage)
+    return storage
+
+
+def _sqlite_wal(storage: RDBStorage) -> None:
+    """SQLite in WAL mode with normal syncing: a trial's ~30 small commits cost half as much,
+    and readers (the progress bar, other workers) do not block the writer. Local disks only."""
+    import sqlalchemy
+
+    def on_connect(dbapi_connection: Any, _record: Any) -> None:
+        cur = dbapi_connection.cursor()
+        cur.execute("PRAGMA journal_mode=WAL")
+        cur.execute("PRAGMA synchronous=NORMAL")
+        cur.close()
+
+    sqlalchemy.event.listen(storage.engine, "connect", on_connect)
+    storage.engine.dispose()  # connections opened while creating the tables lack the pragmas
 
 
 def load_existing(study: str, storage: str | None, heartbeat: int = 5) -> optuna.Study:
@@ -322,6 +340,7 @@ class WorkerSpec:
     start: dict[str, Any]
     start_name: str
     task: tuple[float, float, float, float]
+    x0: dict[str, float]
 
 
 def worker_main(spec: WorkerSpec, lock: Any) -> None:
@@ -335,7 +354,7 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
         task = Task(*spec.task)
         sampler = sm.make_sampler(spec.sampler, seed=spec.seed, worker_seed=spec.worker_seed,
                                   space=space.distributions(),
-                                  start=space.start_values(start))
+                                  start=space.start_values(start), x0=spec.x0)
         study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
         run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate),
                    spec.n_target, lock)
@@ -463,6 +482,11 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                                                   "options": start.options},
                 start_name=start.name,
                 task=(task.target_speed, task.duration, task.w_speed, task.w_effort))
+    c = counts(study)
+    x0 = space.start_values(start)
+    if c["best_number"] is not None:  # CMA-ES starts from the best trial so far
+        x0.update({n: v for n, v in study.trials[c["best_number"]].params.items() if n in x0})
+    base["x0"] = x0
     host = socket.gethostname()
     spawned = 0
 

@@ -1,0 +1,496 @@
+"""geyer-gait optimize / study-report: real short studies on SQLite, resume, SIGKILL, samplers.
+
+Real studies are kept small (<= 6 trials of 1 s simulated, <= 2 workers) so the suite stays
+cheap on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from contextlib import nullcontext
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import optuna
+import pytest
+from optuna.distributions import FloatDistribution
+from optuna.trial import TrialState
+
+from geyer_env import MODEL_VERSION
+from geyer_env.cli import main
+from geyer_env.controllers import params as pr
+from geyer_env.errors import ConfigError
+from geyer_env.fitness import Task
+from geyer_env.optimize import samplers as sm
+from geyer_env.optimize import space as spc
+from geyer_env.optimize import study as st
+from geyer_env.simulation import Simulation
+
+REPO = Path(__file__).resolve().parent.parent
+V, DUR = 1.3, 1.0  # target speed and simulated seconds of the test studies
+
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+def cli(*args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    return subprocess.run([sys.executable, "-m", "geyer_env.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, env=env, timeout=timeout)
+
+
+def optimize_args(study: str, sampler: str, trials: int, *extra: str) -> list[str]:
+    return ["optimize", "--study", study, "--sampler", sampler, "--trials", str(trials),
+            "--target-speed", str(V), "--duration", str(DUR), "--quiet", *extra]
+
+
+def load(cwd: Path, name: str) -> optuna.Study:
+    storage = optuna.storages.RDBStorage(f"sqlite:///{cwd / 'runs' / 'studies' / name}.db")
+    return optuna.load_study(study_name=name, storage=storage)
+
+
+def assert_finished(study: optuna.Study, n: int) -> None:
+    trials = study.get_trials()
+    assert all(t.state in (TrialState.COMPLETE, TrialState.FAIL) for t in trials), \
+        [(t.number, t.state.name) for t in trials]
+    assert st.counts(study)["counted"] == n
+
+
+def write_space(path: Path, ranges: dict[str, tuple[float, float]]) -> Path:
+    path.write_text("".join(f"[space.{n}]\nlow = {lo!r}\nhigh = {hi!r}\n\n"
+                            for n, (lo, hi) in ranges.items()))
+    return path
+
+
+# ----------------------------------------------------------------------------- space files
+
+
+def test_shipped_table1_space_is_table_i_with_finite_bounds_and_holds_the_start_set():
+    space = spc.load("table1")
+    assert space.names == list(pr.REFLEX_NAMES)  # all 22, Table I order
+    r = space.ranges
+    assert (r["G_SOL"].low, r["G_SOL"].high) == (0.97, 2.17)
+    assert (r["G_VAS"].low, r["G_VAS"].high) == (0.82, 13.5)
+    assert (r["k_bw"].low, r["k_bw"].high) == (1.0, 5.0)  # printed 1.3 excludes the value 1.2
+    assert all(np.isfinite([x.low, x.high]).all() and not x.log for x in r.values())
+    space.check_start(pr.load("default"))
+    space.check_start(pr.load("gh2010"))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[space.G_SOL\nlow = 1", "malformed TOML"),
+    ("[space.G_FOO]\nlow = 0.1\nhigh = 1.0\n", "unknown reflex parameter 'G_FOO'"),
+    ("[space.G_SOL]\nlow = 2.0\nhigh = 2.0\n", "must be below high"),
+    ("[space.G_SOL]\nlow = 2.5\nhigh = 1.0\n", "must be below high"),
+    ("[space.S0_VAS]\nlow = 0.0\nhigh = 1.5\n", "outside S0_VAS's allowed range"),
+    ("[space.G_SOL]\nlow = 1.0\n", "missing 'high'"),
+    ("[space.G_SOL]\nlow = 1.0\nhigh = 2.0\nstep = 0.1\n", "unknown key"),
+    ("[space.G_SOL]\nlow = 0.0\nhigh = 2.0\nlog = true\n", "log = true needs low > 0"),
+    ("[space.G_SOL]\nlow = \"a\"\nhigh = 2.0\n", "must be a finite number"),
+    ("[other]\nx = 1\n", "unknown table"),
+    ("", "no [space.NAME] tables"),
+])
+def test_bad_space_files_raise_one_line_config_errors(tmp_path, text, message):
+    f = tmp_path / "space.toml"
+    f.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        spc.load(f)
+    assert message in str(e.value) and "\n" not in str(e.value)
+
+
+# ----------------------------------------------------------------------------- samplers
+
+
+def synthetic_study(sampler: optuna.samplers.BaseSampler, space: dict, n: int,
+                    study: optuna.Study | None = None) -> optuna.Study:
+    """A cheap quadratic objective on ``space`` (no simulation)."""
+    if study is None:
+        study = optuna.create_study(direction="maximize", sampler=sampler)
+    else:
+        study.sampler = sampler
+
+    def objective(trial):
+        x = {k: trial.suggest_float(k, d.low, d.high, log=d.log) for k, d in space.items()}
+        for k, d in space.items():
+            assert d.low <= x[k] <= d.high
+        return -sum((v - 0.3) ** 2 for v in x.values())
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        study.optimize(objective, n_trials=n)
+    return study
+
+
+def test_skopt_gbrt_ei_works_with_the_installed_numpy_and_scikit_learn():
+    """Catches a breaking scikit-optimize / scikit-learn / numpy upgrade (see the shim)."""
+    sm.apply_skopt_shim()
+    sm.apply_skopt_shim()  # idempotent
+    from skopt import Optimizer
+
+    opt = Optimizer([(0.0, 1.0), (1.0, 2.0)], base_estimator="GBRT", acq_func="EI",
+                    n_initial_points=4, random_state=0)
+    for _ in range(8):
+        x = opt.ask()
+        opt.tell(x, float((x[0] - 0.3) ** 2 + (x[1] - 1.2) ** 2))
+    x = opt.ask()
+    assert 0.0 <= x[0] <= 1.0 and 1.0 <= x[1] <= 2.0
+    assert len(opt.models) > 0  # the GBRT surrogate was fitted
+
+
+def test_gbrt_ei_sampler_proposes_valid_model_points_after_the_initial_trials():
+    space = {"a": FloatDistribution(0.0, 1.0), "b": FloatDistribution(0.01, 2.0, log=True),
+             "c": FloatDistribution(-1.0, 1.0)}
+    sampler = sm.GbrtEiSampler(space, seed=3, n_initial_points=5, n_candidates=2000)
+    study = synthetic_study(sampler, space, 12)
+    marked = [t.number for t in study.trials if sm.GBRT_ATTR in t.system_attrs]
+    assert marked == list(range(5, 12))  # every trial after the initial 5 is model-based
+    assert study.trials[-1].system_attrs[sm.GBRT_ATTR]["n_fit"] == 11
+    # the surrogate is not random: with a fixed seed the proposals repeat
+    again = synthetic_study(sm.GbrtEiSampler(space, seed=3, n_initial_points=5,
+                                             n_candidates=2000), space, 12)
+    assert [t.params for t in again.trials] == [t.params for t in study.trials]
+
+
+def test_gbrt_ei_tells_running_trials_as_pending_so_workers_do_not_repeat_a_point():
+    space = {"a": FloatDistribution(0.0, 1.0), "b": FloatDistribution(0.0, 1.0)}
+    study = synthetic_study(sm.RandomSampler(seed=0), space, 6)
+    sampler = sm.GbrtEiSampler(space, seed=1, n_initial_points=5, n_candidates=2000)
+    study.sampler = sampler
+    # two asks without a tell, as two workers would do at once
+    t1 = study.ask()
+    p1 = {k: t1.suggest_float(k, d.low, d.high) for k, d in space.items()}
+    t2 = study.ask()
+    p2 = {k: t2.suggest_float(k, d.low, d.high) for k, d in space.items()}
+    info1 = study._storage.get_trial(t1._trial_id).system_attrs[sm.GBRT_ATTR]
+    info2 = study._storage.get_trial(t2._trial_id).system_attrs[sm.GBRT_ATTR]
+    assert (info1["n_fit"], info1["n_pending"]) == (6, 0)
+    assert (info2["n_fit"], info2["n_pending"]) == (6, 1)  # t1 was told as pending
+    assert p1 != p2
+
+
+@pytest.mark.parametrize("name", sm.SAMPLERS)
+def test_every_sampler_copes_with_a_widened_and_a_grown_space(name):
+    """Thesis 3.2.5: widen ranges and go on; past trials stay and the sampler keeps working."""
+    narrow = {"a": FloatDistribution(0.0, 1.0), "b": FloatDistribution(1.0, 2.0)}
+    wide = {"a": FloatDistribution(-1.0, 2.0), "b": FloatDistribution(1.0, 3.0),
+            "c": FloatDistribution(0.0, 1.0)}
+    start = {"a": 0.5, "b": 1.5, "c": 0.5}
+
+    def make(space):
+        s = sm.make_sampler(name, seed=1, worker_seed=2, space=space, start=start)
+        if isinstance(s, sm.GbrtEiSampler):
+            s._n_initial = 4
+        return s
+
+    study = synthetic_study(make(narrow), narrow, 8)
+    study = synthetic_study(make(wide), wide, 8, study)
+    assert len(study.trials) == 16
+    assert all(t.state == TrialState.COMPLETE for t in study.trials)
+    later = study.trials[8:]
+    assert any(t.params["a"] < 0.0 or t.params["a"] > 1.0 or t.params["b"] > 2.0
+               for t in later)  # the new ranges are used
+    if name == "gbrt-ei":  # the widened space is modelled jointly, with the old trials
+        assert later[-1].system_attrs[sm.GBRT_ATTR]["n_fit"] == 15
+    if name == "cmaes":  # still CMA-ES after the change, not its random fallback
+        key = f"cma:{sm.space_key(wide)}:generation"
+        assert key in later[-1].system_attrs
+
+
+def test_unknown_or_missing_sampler_is_a_config_error():
+    with pytest.raises(ConfigError, match="unknown sampler"):
+        sm.check_available("bayes")
+
+
+# ----------------------------------------------------------------------------- real studies
+
+
+@pytest.fixture(scope="module")
+def random_study(tmp_path_factory) -> Path:
+    """4 trials of 1 s, random sampler, 2 workers, with an export."""
+    cwd = tmp_path_factory.mktemp("random")
+    r = cli(*optimize_args("walk", "random", 4, "--workers", "2", "--seed", "7",
+                           "--export", "best.toml"), cwd=cwd)
+    assert r.returncode == 0, r.stderr
+    assert "4 complete" in r.stdout or "failed" in r.stdout
+    return cwd
+
+
+def test_first_trial_is_the_start_set_with_the_simulation_and_env_return(random_study):
+    """The trial value is the episode return: Simulation and the Gymnasium env agree exactly."""
+    study = load(random_study, "walk")
+    first = study.trials[0]
+    start = pr.load("default")
+    assert first.user_attrs["role"] == "start"
+    assert [t.user_attrs.get("role") for t in study.trials].count("start") == 1
+    assert first.params == {n: start.reflex[n] for n in pr.REFLEX_NAMES}
+    sim = Simulation(start, task=Task(target_speed=V, duration=DUR)).run(DUR).episode_return
+    assert first.value == sim
+    env = gym.make("geyer_env/Walker-v0", params=start, target_speed=V,
+                   max_episode_seconds=DUR)
+    policy = env.unwrapped.reflex_policy()
+    obs, _ = env.reset()
+    total, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, _ = env.step(policy(obs))
+        total += reward
+        done = terminated or truncated
+    env.close()
+    assert first.value == total
+
+
+def test_study_records_its_task_space_seed_and_versions(random_study):
+    study = load(random_study, "walk")
+    a = study.user_attrs
+    assert a["target_speed_m_s"] == V and a["duration_s"] == DUR
+    assert a["params"] == "default" and a["seed"] == 7
+    assert a["model_version"] == MODEL_VERSION
+    for pkg in ("optuna", "scikit-optimize", "mujoco", "numpy"):
+        assert pkg in a["versions"]
+    assert a["space"] == spc.load("table1").to_attr()
+    assert a["runs"][0]["sampler"] == "random" and a["runs"][0]["workers"] == 2
+    assert_finished(study, 4)
+    workers = {t.user_attrs["worker"] for t in study.trials}
+    assert len(workers) == 2  # two processes ran trials
+    assert len({tuple(t.params.values()) for t in study.trials}) == 4
+
+
+def test_export_round_trips_through_simulate(random_study):
+    study = load(random_study, "walk")
+    best = max((t for t in study.trials if t.state == TrialState.COMPLETE),
+               key=lambda t: t.value)
+    exported = pr.load(random_study / "best.toml")
+    assert exported.reflex == pr.load("default").with_values(**best.params).reflex
+    r = cli("simulate", "--params", "best.toml", "--duration", str(DUR), "--target-speed",
+            str(V), "--out", "sim", "--quiet", cwd=random_study)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((random_study / "sim" / "summary.json").read_text())
+    assert summary["fitness"] == best.value
+
+
+def test_study_report_writes_figures_and_the_trial_csv(random_study, monkeypatch):
+    monkeypatch.chdir(random_study)
+    assert main(["study-report", "walk"]) == 0
+    out = random_study / "runs" / "studies" / "walk"  # default: next to the study's db
+    for f in ("fitness.png", "parameters.png"):
+        assert (out / f).stat().st_size > 10_000
+    rows = list(csv.DictReader((out / "trials.csv").open()))
+    assert [int(r["number"]) for r in rows] == [0, 1, 2, 3]
+    assert rows[0]["role"] == "start" and rows[0]["state"] == "COMPLETE"
+    assert float(rows[0]["G_SOL"]) == 1.2
+    assert {"value", "fail_reason", "fall_reason", "k_lean"} <= set(rows[0])
+
+
+@pytest.mark.parametrize("sampler", ["gbrt-ei", "cmaes", "tpe"])
+def test_short_study_per_sampler_resumes_to_the_new_total(tmp_path, sampler):
+    r = cli(*optimize_args("s", sampler, 3), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, "s")
+    assert_finished(study, 3)
+    first = study.trials[0]
+    r = cli(*optimize_args("s", sampler, 5), cwd=tmp_path)  # continue to 5 in all
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, "s")
+    assert_finished(study, 5)
+    assert study.trials[0].value == first.value and study.trials[0].params == first.params
+    assert [t.user_attrs.get("role") for t in study.trials].count("start") == 1
+    assert {t.user_attrs["sampler"] for t in study.trials} == {sampler}
+    assert len(study.user_attrs["runs"]) == 2
+
+
+def test_widening_a_range_keeps_the_past_trials(tmp_path):
+    narrow = write_space(tmp_path / "narrow.toml", {"G_SOL": (1.1, 1.3), "G_VAS": (1.0, 1.3)})
+    wide = write_space(tmp_path / "wide.toml", {"G_SOL": (0.97, 2.17), "G_VAS": (0.82, 13.5)})
+    assert cli(*optimize_args("w", "tpe", 3, "--space", str(narrow)),
+               cwd=tmp_path).returncode == 0
+    r = cli(*optimize_args("w", "tpe", 5, "--space", str(wide)), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, "w")
+    assert_finished(study, 5)
+    assert [t.distributions["G_SOL"].high for t in study.trials] == [1.3] * 3 + [2.17] * 2
+    hist = study.user_attrs["space_history"]
+    assert [h["from_trial"] for h in hist] == [0, 3]
+    # changing the scale of a sampled parameter is refused before anything is written
+    logs = tmp_path / "log.toml"
+    logs.write_text("[space.G_SOL]\nlow = 0.97\nhigh = 2.17\nlog = true\n")
+    r = cli(*optimize_args("w", "tpe", 6, "--space", str(logs)), cwd=tmp_path)
+    assert r.returncode == 2 and "log" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert len(load(tmp_path, "w").trials) == 5
+
+
+def test_a_trial_that_raises_fails_with_its_reason_and_the_study_goes_on(tmp_path,
+                                                                          monkeypatch):
+    """In-process (one worker loop, no subprocess): every 2nd trial raises."""
+    calls = {"n": 0}
+    real = st.evaluate
+
+    def flaky(params, task):
+        calls["n"] += 1
+        if calls["n"] % 2 == 0:
+            raise RuntimeError("simulated divergence")
+        return real(params, task)
+
+    monkeypatch.setattr(st, "evaluate", flaky)
+    storage = st.open_storage(f"sqlite:///{tmp_path / 'f.db'}")
+    study = optuna.create_study(study_name="f", storage=storage, direction="maximize",
+                                sampler=optuna.samplers.RandomSampler(seed=0))
+    space = spc.load("table1")
+    start = pr.load("default")
+    st.run_trials(study, lambda gate: st.make_objective(space, start, Task(V, DUR), "random",
+                                                        gate), 4)
+    states = [t.state for t in study.trials]
+    assert states == [TrialState.COMPLETE, TrialState.FAIL] * 2
+    assert study.trials[1].user_attrs["fail_reason"] == "RuntimeError: simulated divergence"
+    rows = {r["number"]: r for r in csv.DictReader(
+        _csv(study, tmp_path / "t.csv").open())}
+    assert rows["1"]["fail_reason"] == "RuntimeError: simulated divergence"
+
+
+def _csv(study, path):
+    from geyer_env.optimize.report import write_csv
+
+    write_csv(study, path)
+    return path
+
+
+# ----------------------------------------------------------------------------- SIGKILL
+
+
+def _wait_running_trial(db: Path, name: str, timeout: float = 60.0):
+    """Poll the storage until a trial is RUNNING in a worker; (trial number, worker pid)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if db.is_file():
+            try:
+                study = optuna.load_study(study_name=name,
+                                          storage=optuna.storages.RDBStorage(f"sqlite:///{db}"))
+                for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+                    if "worker" in t.user_attrs:
+                        return t.number, int(t.user_attrs["worker"].rsplit(":", 1)[1])
+            except (KeyError, Exception):  # noqa: B014 (study not created yet)
+                pass
+        time.sleep(0.01)
+    raise AssertionError("no RUNNING trial seen")
+
+
+def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    return subprocess.Popen([sys.executable, "-m", "geyer_env.cli", *args], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_path):
+    args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1")
+    p = _popen(args, tmp_path)
+    number, pid = _wait_running_trial(tmp_path / "runs" / "studies" / "k.db", "k")
+    os.kill(pid, signal.SIGKILL)  # the first trial of a fresh worker lasts > 0.3 s
+    out, err = p.communicate(timeout=300)
+    assert p.returncode == 0, err
+    r = cli(*args, cwd=tmp_path)  # running it again finds the study complete
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, "k")
+    assert_finished(study, 6)
+    killed = study.trials[number]
+    assert killed.state == TrialState.FAIL, [(t.number, t.state.name) for t in study.trials]
+    assert "died" in killed.user_attrs["fail_reason"]
+    retry = [t for t in study.trials if t.system_attrs.get("failed_trial") == number]
+    assert len(retry) == 1 and retry[0].state == TrialState.COMPLETE
+    # the same point again (a kill during the suggests leaves only some values stored)
+    assert retry[0].params.items() >= killed.params.items()
+    if killed.user_attrs.get("role") == "start":
+        assert retry[0].params == {n: pr.load("default").reflex[n] for n in pr.REFLEX_NAMES}
+    assert sum(t.state == TrialState.COMPLETE for t in study.trials) == 6
+
+
+def test_sigkill_of_the_whole_command_then_rerun_completes_through_the_heartbeat(tmp_path):
+    args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1")
+    p = _popen(args, tmp_path, start_new_session=True)
+    number, _ = _wait_running_trial(tmp_path / "runs" / "studies" / "h.db", "h")
+    os.killpg(p.pid, signal.SIGKILL)  # parent and workers: nobody is left to clean up
+    p.communicate(timeout=60)
+    study = load(tmp_path, "h")
+    assert study.trials[number].state == TrialState.RUNNING
+    r = cli(*args, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, "h")
+    assert_finished(study, 5)
+    assert study.trials[number].state == TrialState.FAIL  # stale heartbeat (grace 3 s)
+    retry = [t for t in study.trials if t.system_attrs.get("failed_trial") == number]
+    assert len(retry) == 1 and retry[0].state == TrialState.COMPLETE
+
+
+# ----------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize("case", ["bad_toml", "unknown_param", "min_ge_max", "out_of_range",
+                                  "unknown_sampler", "unreachable_storage", "condition",
+                                  "bad_params", "bad_name", "start_outside"])
+def test_bad_input_is_one_line_exit_2_and_writes_no_study(tmp_path, monkeypatch, capsys,
+                                                          case):
+    monkeypatch.chdir(tmp_path)
+    space = tmp_path / "space.toml"
+    extra: list[str] = []
+    sampler = "random"
+    name = "bad"
+    if case == "bad_toml":
+        space.write_text("[space.G_SOL]\nlow = 1.0\nhigh = \n")
+    elif case == "unknown_param":
+        write_space(space, {"G_XYZ": (0.1, 1.0)})
+    elif case == "min_ge_max":
+        write_space(space, {"G_SOL": (2.0, 1.0)})
+    elif case == "out_of_range":
+        write_space(space, {"S0_VAS": (0.0, 2.0)})
+    elif case == "start_outside":
+        write_space(space, {"k_bw": (1.3, 5.0)})  # Table I as printed: excludes 1.2
+    else:
+        write_space(space, {"G_SOL": (1.0, 2.0)})
+    if case == "unknown_sampler":
+        sampler = "bayes"
+    if case == "unreachable_storage":
+        extra = ["--storage", "postgresql+psycopg2://u:p@127.0.0.1:1/x"]
+    if case == "condition":
+        extra = ["--condition", "weak_soleus"]
+    if case == "bad_params":
+        extra = ["--params", "no_such_set"]
+    if case == "bad_name":
+        name = "../escape"
+    argv = ["optimize", "--study", name, "--sampler", sampler, "--trials", "2",
+            "--target-speed", "1.3", "--duration", "1", "--space", str(space), "--quiet",
+            *extra]
+    with pytest.raises(SystemExit) if case == "unknown_sampler" else nullcontext() as ex:
+        rc = main(argv)
+    if case == "unknown_sampler":
+        rc = ex.value.code
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and "error" in err, err
+    assert not (tmp_path / "runs").exists()
+    assert "p@" not in err  # no password in the message
+
+
+def test_study_report_of_a_missing_study_is_an_error_and_creates_nothing(tmp_path,
+                                                                         monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["study-report", "nope"]) == 2
+    assert "no study 'nope'" in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
+
+
+def test_resume_with_another_target_speed_is_refused(random_study, capsys, monkeypatch):
+    monkeypatch.chdir(random_study)
+    argv = optimize_args("walk", "random", 5)
+    argv[argv.index("--target-speed") + 1] = "1.0"
+    assert main(argv) == 2
+    assert "--target-speed 1.3" in capsys.readouterr().err
+    assert len(load(random_study, "walk").trials) == 4
+
+
+def test_in_memory_storage_is_refused():
+    with pytest.raises(ConfigError, match="in-memory"):
+        st.sqlite_file("sqlite:///:memory:")
