@@ -204,11 +204,16 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
         raise ConfigError("--condition is not yet supported (conditions come with the "
                           "pathology and device tools)")
-    r = optimize(Config(study=args.study, storage=args.storage, sampler=args.sampler,
-                        trials=args.trials, workers=args.workers,
-                        target_speed=args.target_speed, duration=args.duration,
-                        params=args.params, space=args.space, seed=args.seed,
-                        export=args.export, heartbeat=args.heartbeat, quiet=args.quiet))
+    try:
+        r = optimize(Config(study=args.study, storage=args.storage, sampler=args.sampler,
+                            trials=args.trials, workers=args.workers,
+                            target_speed=args.target_speed, duration=args.duration,
+                            params=args.params, space=args.space, seed=args.seed,
+                            export=args.export, heartbeat=args.heartbeat, quiet=args.quiet))
+    except KeyboardInterrupt:
+        print("geyer-gait optimize: interrupted; run the same command again to continue",
+              file=sys.stderr)
+        return 130
     best = "none" if r["best"] is None else f"{r['best']:.4f} (trial {r['best_number']})"
     print(f"study {r['study']}: {r['complete']} complete, {r['fail']} failed trials; best "
           f"fitness {best}; storage {r['storage']}"

@@ -401,6 +401,8 @@ def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_
     assert "died" in killed.user_attrs["fail_reason"]
     retry = [t for t in study.trials if t.system_attrs.get("failed_trial") == number]
     assert len(retry) == 1 and retry[0].state == TrialState.COMPLETE
+    assert "fail_reason" not in retry[0].user_attrs and retry[0].user_attrs["worker"] != \
+        killed.user_attrs["worker"]
     # the same point again (a kill during the suggests leaves only some values stored)
     assert retry[0].params.items() >= killed.params.items()
     if killed.user_attrs.get("role") == "start":

@@ -79,6 +79,24 @@ class Config:
 # --------------------------------------------------------------------------- storage
 
 
+class RetryStaleTrial(RetryHeartbeatStaleTrialCallback):
+    """Optuna's retry of a stale trial, without the dead run's worker and fail reason."""
+
+    def __call__(self, study: optuna.Study, trial: FrozenTrial) -> None:
+        import copy
+
+        t = copy.deepcopy(trial)
+        t.user_attrs = {k: v for k, v in t.user_attrs.items()
+                        if k not in ("worker", "fail_reason", "sampler")}
+        super().__call__(study, t)
+
+
+def _retry_callback() -> RetryStaleTrial:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        return RetryStaleTrial(max_retry=MAX_RETRY)
+
+
 def check_study_name(name: str) -> None:
     if not _NAME.match(name):
         raise ConfigError(f"study name {name!r} must be 1-128 letters, digits, '_', '-' or '.', "
@@ -132,8 +150,7 @@ def open_storage(url: str, heartbeat: int = 5) -> RDBStorage:
             storage = RDBStorage(
                 url, engine_kwargs=kwargs, heartbeat_interval=int(heartbeat),
                 grace_period=3 * int(heartbeat),
-                heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(
-                    max_retry=MAX_RETRY))
+                heartbeat_stale_trial_callback=_retry_callback())
         except Exception as e:  # noqa: BLE001 (driver errors have no common base class)
             reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise ConfigError(f"cannot open storage {_redact(url)}: {type(e).__name__}: "
@@ -215,7 +232,7 @@ def fail_and_retry(study: optuna.Study, trial: FrozenTrial, reason: str) -> None
             return
     except optuna.exceptions.UpdateFinishedTrialError:
         return  # someone else finished it first
-    RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)(study, st.get_trial(trial._trial_id))
+    _retry_callback()(study, st.get_trial(trial._trial_id))
 
 
 def sweep_orphans(study: optuna.Study, grace: float, dead_workers: set[str] = frozenset()) \
@@ -344,7 +361,10 @@ class WorkerSpec:
 
 
 def worker_main(spec: WorkerSpec, lock: Any) -> None:
-    """Entry point of a worker process."""
+    """Entry point of a worker process (Ctrl-C is the parent's: it stops the workers)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
     try:
