@@ -36,6 +36,7 @@ from geyer_env import kernel as kn
 from geyer_env import observation as ob
 from geyer_env.controllers import params as pr
 from geyer_env.controllers.reflex import ReflexPolicy
+from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import Task
 from geyer_env.model import diverged
@@ -50,7 +51,8 @@ class WalkerEnv(gym.Env):
     def __init__(self, params: pr.ReflexParams | str = "default", target_speed: float = 1.3,
                  max_episode_seconds: float = 10.0, timestep: float | None = None,
                  w_speed: float = 0.3, w_effort: float = 0.2, render_mode: str | None = None,
-                 width: int = 640, height: int = 480, contact: str = "mujoco") -> None:
+                 width: int = 640, height: int = 480, contact: str = "mujoco",
+                 cutoffs: Cutoffs = OFF) -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
@@ -62,7 +64,8 @@ class WalkerEnv(gym.Env):
                               "(the model's offscreen buffer)")
         self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
                          w_speed=w_speed, w_effort=w_effort)
-        self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact)
+        self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact,
+                              cutoffs=cutoffs)
         self.render_mode = render_mode
         self.width, self.height = width, height
         self._renderer: mujoco.Renderer | None = None
@@ -100,14 +103,19 @@ class WalkerEnv(gym.Env):
                  d.subtree_com, s.model.body_mass, b.index, s.mus, s.geometry, s.l_mtu_ref,
                  s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment, self._lm, s.cp,
                  s.cstate, self._cwork)
+        if s.aux[kn.A_DONE] == 0.0:  # early cut-offs, in the same place as the fast path
+            cut = kn.check_cutoffs(s.obs, d.qpos, s.aux, self._steps * s.dt, s.kp, s.kstate,
+                                   b.index)
+            if cut:
+                s.aux[kn.A_DONE] = kn.FIRST_CUTOFF - 1 + cut
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Back to the GH10 initial state (deterministic; ``seed`` seeds ``np_random`` only)."""
         super().reset(seed=seed)
         self.sim.reset()
-        self._sense()
         self._steps = 0
+        self._sense()
         self._needs_reset = False
         return self.sim.obs.copy(), self._info(reward_terms=(0.0, 0.0, 0.0))
 

@@ -24,6 +24,7 @@ import numba.experimental.function_type  # noqa: F401  (registers WrapperAddress
 import numpy as np
 from numba import njit, types
 
+from geyer_env import cutoffs as co
 from geyer_env import observation as ob
 from geyer_env.contact import C_MODEL, point_force, update_mode
 from geyer_env.controllers.reflex import (
@@ -61,7 +62,11 @@ A_EFFORT = 124    # mean F_MTU/F_max over the 14 muscles
 A_DONE = 125      # 0 = running, else a FALL_REASONS index
 N_AUX = 126
 
-FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration")
+FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration",
+                "cutoff_posture", "cutoff_hip_window", "cutoff_touchdown_angle",
+                "cutoff_liftoff_angle", "cutoff_behind_best")
+#: Codes from here on are early cut-offs (geyer_env.cutoffs), not falls.
+FIRST_CUTOFF = 5
 # termination vector layout
 TERM_MIN_HIP_Z, TERM_MAX_THETA, TERM_MIN_POINT_Z = range(3)
 DEFAULT_TERMINATION = np.array([0.6, 1.0, -0.1])
@@ -269,6 +274,13 @@ def apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx) -> None:
         xfrc[foot, 4] = ty
 
 
+@njit(cache=True)
+def check_cutoffs(obs, qpos, aux, t, kp, kstate, idx) -> int:
+    """The early cut-off rules (geyer_env.cutoffs) on the sensed state; 0 or a rule index+1."""
+    return co.check(obs, qpos, aux[A_HIP], aux[A_HIP + 1], aux[A_CONTACT:A_CONTACT + 2], t, kp,
+                    kstate, idx[I_QPOS + 3:I_QPOS + 9])
+
+
 # ---- MuJoCo C functions called from compiled code -----------------------------------------------
 _LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__),
                                 f"libmujoco.so.{mujoco.__version__}"))
@@ -300,17 +312,17 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
               limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
-              cstate, xfrc):
+              cstate, xfrc, kp, kstate, total):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
     ``(k - k0) // rec_every``) and the vertical GRF per foot of every step into ``grf_full``,
-    when those arrays are non-empty. Returns (steps done, fall code, sum of rewards).
+    when those arrays are non-empty. ``total`` is the return so far (summed on step by step, in
+    the same order as the Gymnasium env does). Returns (steps done, stop code, return).
     """
     no_stim = np.zeros(14)
     lm = np.empty(7)
     cwork = np.zeros((4, 4))
-    total = 0.0
     n_obs = obs.shape[0]
     n_aux = aux.shape[0]
     nq = qpos.shape[0]
@@ -322,6 +334,10 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
         sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass, idx,
               mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
               cwork)
+        if aux[A_DONE] == 0.0:
+            cut = check_cutoffs(obs, qpos, aux, t, kp, kstate, idx)
+            if cut:
+                aux[A_DONE] = FIRST_CUTOFF - 1 + cut
         if aux[A_DONE] != 0.0:
             return s, int(aux[A_DONE]), total
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,

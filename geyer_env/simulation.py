@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from geyer_env import cutoffs as co
 from geyer_env import kernel as kn
 from geyer_env import observation as ob
 from geyer_env.contact import GEYER_MAX_DT, contact_vector
@@ -39,13 +40,18 @@ class Result:
 
     steps: int
     dt: float
-    fell: bool
-    fall_reason: str
+    fell: bool          # a physical fall or divergence (not an early cut-off)
+    fall_reason: str    # what ended the run early: a fall or "cutoff_<rule>"; "" if none
     episode_return: float
     records: np.ndarray
     columns: list[str]
     load_full: np.ndarray = field(repr=False)  # (steps, 2) vertical GRF per foot [BW], every step
     record_every: int = 1
+    return_trace: list[float] = field(default_factory=list)  # return at each whole second
+
+    @property
+    def cut_off(self) -> bool:
+        return self.fall_reason.startswith("cutoff_")
 
     @property
     def time_alive(self) -> float:
@@ -70,7 +76,7 @@ class Simulation:
 
     def __init__(self, params: pr.ReflexParams | str = "default", timestep: float | None = None,
                  task: Task | None = None, termination: np.ndarray | None = None,
-                 contact: str = "mujoco") -> None:
+                 contact: str = "mujoco", cutoffs: co.Cutoffs = co.OFF) -> None:
         self.params = pr.load(params) if isinstance(params, str) else params
         if timestep is not None and not (1e-5 <= timestep <= 2e-3):
             raise ConfigError(f"timestep = {timestep} s is outside its allowed range "
@@ -92,6 +98,8 @@ class Simulation:
         self.cp = contact_vector(contact, self.biped.body_weight)
         self.data = mujoco.MjData(self.model)
         self.task = task or Task()
+        self.cutoffs = cutoffs
+        self.kp = cutoffs.vector(self.task.target_speed)
         self.term = (kn.DEFAULT_TERMINATION if termination is None else termination).copy()
         self.mus = default_muscle_params()
         self.geometry = GEOMETRY.copy()
@@ -120,6 +128,7 @@ class Simulation:
                                            self.l_mtu_ref)
         self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro, self.grf_lag)
         self.cstate = np.zeros((4, 2))  # Geyer contact: (sticking, anchor x) per point
+        self.kstate = co.new_state()    # early cut-offs
         self.obs = np.zeros(ob.SIZE)
         self.aux = np.zeros(kn.N_AUX)
         self.aux[kn.A_STIM:kn.A_STIM + 14] = 0.01  # pre-stimulation before the first step
@@ -127,11 +136,14 @@ class Simulation:
         self.k = 0
 
     def run(self, duration: float, record: bool = False, record_every: int = 1,
-            progress: Callable[[float], None] | None = None, chunk_s: float = 1.0) -> Result:
+            progress: Callable[[float], None] | None = None, chunk_s: float = 1.0,
+            best_trace: list[float] | None = None) -> Result:
         """Simulate up to ``duration`` seconds from the initial state (stops at a fall).
 
         ``record``: keep a row every ``record_every`` steps; ``progress(t)`` is called between
-        chunks of ``chunk_s`` simulated seconds.
+        chunks of ``chunk_s`` simulated seconds. ``best_trace``: the best trial's return at each
+        whole second; with cut-offs on, the run stops once its return falls more than
+        ``cutoffs.behind_best_margin`` below it (thesis 3.2.2).
         """
         if not np.isfinite(duration) or duration <= 0:
             raise ConfigError(f"duration = {duration} s must be a positive number of seconds")
@@ -143,7 +155,11 @@ class Simulation:
         n_rec = (n_total + record_every - 1) // record_every if record else 0
         rec = np.zeros((n_rec, len(self.columns)))
         load_full = np.zeros((n_total if record else 0, 2))
+        if best_trace is not None:
+            chunk_s = 1.0  # the behind-best rule compares whole seconds
         chunk = max(record_every, int(round(chunk_s / self.dt)) // record_every * record_every)
+        trace: list[float] = []
+        per_second = int(round(1.0 / self.dt))
         total = 0.0
         code = 0
         done = 0
@@ -160,20 +176,27 @@ class Simulation:
                 b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
                 self.gait, b.joint_inertia, self.limits, limit_cap, self.task.vector(),
                 self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
-                self.cp, self.cstate, d.xfrc_applied)
+                self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total)
             done += steps
-            total += ret
+            total = ret
             if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
                 code = kn.FALL_REASONS.index("non_finite_state")
+            if code == 0 and done % per_second == 0:
+                trace.append(total)
+                sec = len(trace) - 1
+                if (best_trace is not None and self.cutoffs.enabled and sec < len(best_trace)
+                        and total < best_trace[sec] - self.cutoffs.behind_best_margin):
+                    code = kn.FALL_REASONS.index("cutoff_behind_best")
             if progress is not None:
                 progress(done * self.dt)
         self.k = done
         if record:
             rec = rec[: (done + record_every - 1) // record_every]
             load_full = load_full[:done]
-        return Result(steps=done, dt=self.dt, fell=code != 0, fall_reason=kn.FALL_REASONS[code],
-                      episode_return=total, records=rec, columns=self.columns,
-                      load_full=load_full, record_every=record_every)
+        return Result(steps=done, dt=self.dt, fell=0 < code < kn.FIRST_CUTOFF,
+                      fall_reason=kn.FALL_REASONS[code], episode_return=total, records=rec,
+                      columns=self.columns, load_full=load_full, record_every=record_every,
+                      return_trace=trace)
 
 
 def initial_muscle_state(biped: Biped, data: mujoco.MjData, mus: np.ndarray,
