@@ -91,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--export", default=None, help="write the best parameters to this TOML file")
     o.add_argument("--heartbeat", type=int, default=5,
                    help="heartbeat interval of running trials [s] (grace period 3x; default 5)")
+    o.add_argument("--no-cutoffs", action="store_true",
+                   help="run every trial to the end (default: the thesis' early cut-offs: "
+                        "posture, hip window, foot angles, behind the best trial)")
     o.add_argument("--quiet", action="store_true", help="no progress bar")
 
     r = sub.add_parser("study-report", help="figures and a CSV of a study's trials")
@@ -209,7 +212,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                             trials=args.trials, workers=args.workers,
                             target_speed=args.target_speed, duration=args.duration,
                             params=args.params, space=args.space, seed=args.seed,
-                            export=args.export, heartbeat=args.heartbeat, quiet=args.quiet))
+                            export=args.export, heartbeat=args.heartbeat, quiet=args.quiet,
+                            cutoffs=not args.no_cutoffs))
     except KeyboardInterrupt:
         print("geyer-gait optimize: interrupted; run the same command again to continue",
               file=sys.stderr)

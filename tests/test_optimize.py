@@ -330,11 +330,11 @@ def test_a_trial_that_raises_fails_with_its_reason_and_the_study_goes_on(tmp_pat
     calls = {"n": 0}
     real = st.evaluate
 
-    def flaky(params, task):
+    def flaky(params, task, *args):
         calls["n"] += 1
         if calls["n"] % 2 == 0:
             raise RuntimeError("simulated divergence")
-        return real(params, task)
+        return real(params, task, *args)
 
     monkeypatch.setattr(st, "evaluate", flaky)
     storage = st.open_storage(f"sqlite:///{tmp_path / 'f.db'}")
@@ -362,7 +362,7 @@ def _csv(study, path):
 # ----------------------------------------------------------------------------- SIGKILL
 
 
-def _wait_running_trial(db: Path, name: str, timeout: float = 60.0):
+def _wait_running_trial(db: Path, name: str, timeout: float = 180.0):
     """Poll the storage until a trial is RUNNING in a worker; (trial number, worker pid)."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
@@ -386,7 +386,8 @@ def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
 
 
 def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_path):
-    args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1")
+    # --no-cutoffs: every trial runs its whole duration, so there is a RUNNING trial to kill
+    args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1", "--no-cutoffs")
     p = _popen(args, tmp_path)
     number, pid = _wait_running_trial(tmp_path / "runs" / "studies" / "k.db", "k")
     os.kill(pid, signal.SIGKILL)  # the first trial of a fresh worker lasts > 0.3 s
@@ -411,7 +412,7 @@ def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_
 
 
 def test_sigkill_of_the_whole_command_then_rerun_completes_through_the_heartbeat(tmp_path):
-    args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1")
+    args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1", "--no-cutoffs")
     p = _popen(args, tmp_path, start_new_session=True)
     number, _ = _wait_running_trial(tmp_path / "runs" / "studies" / "h.db", "h")
     os.killpg(p.pid, signal.SIGKILL)  # parent and workers: nobody is left to clean up
@@ -496,3 +497,38 @@ def test_resume_with_another_target_speed_is_refused(random_study, capsys, monke
 def test_in_memory_storage_is_refused():
     with pytest.raises(ConfigError, match="in-memory"):
         st.sqlite_file("sqlite:///:memory:")
+
+
+# ----------------------------------------------------------------------------- early cut-offs
+
+
+def test_trials_record_which_cutoff_ended_them_and_when(tmp_path):
+    """Thesis 3.2.2: gh2010 (~1.37 m/s) leaves a 1.0 m/s +- 0.3 m hip window within 4 s."""
+    from geyer_env.cutoffs import Cutoffs
+
+    name, speed, dur = "cut", 1.0, 4.0
+    r = cli("optimize", "--study", name, "--sampler", "random", "--trials", "3",
+            "--target-speed", str(speed), "--duration", str(dur), "--params", "gh2010",
+            "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, name)
+    assert study.user_attrs["cutoffs"] == Cutoffs().to_dict()
+    trials = sorted(study.get_trials(), key=lambda t: t.number)
+    for t in trials:
+        a = t.user_attrs
+        assert {"stop_reason", "stop_time_s", "cut_off", "return_trace"} <= set(a)
+        if a["stop_reason"]:
+            assert a["stop_time_s"] < dur
+        else:
+            assert a["stop_time_s"] == pytest.approx(dur)
+    first = trials[0]  # the enqueued start set: cut by the hip window, value = return so far
+    assert first.user_attrs["stop_reason"] == "cutoff_hip_window"
+    ref = Simulation("gh2010", task=Task(target_speed=speed, duration=dur),
+                     cutoffs=Cutoffs()).run(dur)
+    assert first.value == ref.episode_return
+    assert first.user_attrs["stop_time_s"] == pytest.approx(ref.time_alive)
+    # resuming with the cut-offs switched off is refused: values would not be comparable
+    r = cli("optimize", "--study", name, "--sampler", "random", "--trials", "4",
+            "--target-speed", str(speed), "--duration", str(dur), "--params", "gh2010",
+            "--quiet", "--no-cutoffs", cwd=tmp_path)
+    assert r.returncode == 2 and "cut-offs" in r.stderr

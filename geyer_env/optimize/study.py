@@ -43,6 +43,7 @@ import optuna
 from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
 from optuna.trial import FrozenTrial, TrialState
 
+from geyer_env import cutoffs as co
 from geyer_env.controllers import params as pr
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import Task
@@ -74,6 +75,7 @@ class Config:
     export: str | None = None
     heartbeat: int = 5
     quiet: bool = False
+    cutoffs: bool = True
 
 
 # --------------------------------------------------------------------------- storage
@@ -296,15 +298,31 @@ class _Gate:
             self.lock.release()
 
 
-def evaluate(params: pr.ReflexParams, task: Task) -> Any:
-    """One episode of the walker; the trial's value is its ``episode_return``."""
+def evaluate(params: pr.ReflexParams, task: Task, cutoffs: co.Cutoffs = co.OFF,
+             best_trace: list[float] | None = None) -> Any:
+    """One episode of the walker; the trial's value is its ``episode_return``.
+
+    With ``cutoffs`` the episode stops early when a rule of thesis 3.2.2 fires (the value is
+    then the return so far); ``best_trace`` is the best trial's return at each second.
+    """
     from geyer_env.simulation import Simulation
 
-    return Simulation(params, task=task).run(task.duration)
+    return Simulation(params, task=task, cutoffs=cutoffs).run(task.duration,
+                                                              best_trace=best_trace)
+
+
+def best_trace(study: optuna.Study) -> list[float] | None:
+    """Return-per-second trace of the study's best complete trial (None before any)."""
+    try:
+        best = study.best_trial
+    except ValueError:
+        return None
+    trace = best.user_attrs.get("return_trace")
+    return [float(x) for x in trace] if trace else None
 
 
 def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler_name: str,
-                   gate: _Gate | None = None):
+                   gate: _Gate | None = None, cutoffs: co.Cutoffs = co.OFF):
     token = worker_token()
 
     def objective(trial: optuna.Trial) -> float:
@@ -315,7 +333,8 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
                   for n, r in space.ranges.items()}
         trial.set_user_attr("sampler", sampler_name)
         try:
-            res = evaluate(start.with_values(**values), task)
+            reference = best_trace(trial.study) if cutoffs.enabled else None
+            res = evaluate(start.with_values(**values), task, cutoffs, reference)
             if not math.isfinite(res.episode_return):
                 raise FloatingPointError(f"episode return is {res.episode_return}")
         except Exception as e:
@@ -324,6 +343,11 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
         trial.set_user_attr("fell", bool(res.fell))
         trial.set_user_attr("fall_reason", res.fall_reason)
         trial.set_user_attr("time_alive_s", float(res.time_alive))
+        # which rule ended the trial and when ("" / full duration when none did)
+        trial.set_user_attr("stop_reason", res.fall_reason)
+        trial.set_user_attr("stop_time_s", float(res.time_alive))
+        trial.set_user_attr("cut_off", bool(res.cut_off))
+        trial.set_user_attr("return_trace", [round(x, 9) for x in res.return_trace])
         return float(res.episode_return)
 
     return objective
@@ -358,6 +382,7 @@ class WorkerSpec:
     start_name: str
     task: tuple[float, float, float, float]
     x0: dict[str, float]
+    cutoffs: dict[str, Any] = dataclasses.field(default_factory=lambda: co.OFF.to_dict())
 
 
 def worker_main(spec: WorkerSpec, lock: Any) -> None:
@@ -376,8 +401,9 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
                                   space=space.distributions(),
                                   start=space.start_values(start), x0=spec.x0)
         study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
-        run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate),
-                   spec.n_target, lock)
+        cut = co.Cutoffs(**spec.cutoffs)
+        run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate,
+                                                      cut), spec.n_target, lock)
     except Exception as e:  # noqa: BLE001 (report one line, exit non-zero)
         print(f"geyer-gait optimize: worker {os.getpid()}: error: {type(e).__name__}: {e}",
               file=sys.stderr)
@@ -385,6 +411,11 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
 
 
 # --------------------------------------------------------------------------- the command
+
+
+def _cutoffs(cfg: Config) -> co.Cutoffs:
+    """The early cut-off rules of a study: the thesis' rules, or none (``--no-cutoffs``)."""
+    return co.Cutoffs() if cfg.cutoffs else co.OFF
 
 
 def _task(cfg: Config) -> Task:
@@ -407,11 +438,16 @@ def _check_config(cfg: Config) -> None:
 
 
 def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
-                  space: spc.Space) -> None:
-    """A study keeps its task and starting set; its space may change, but not a log flag."""
+                  space: spc.Space, cutoffs: co.Cutoffs | None = None) -> None:
+    """A study keeps its task, cut-offs and starting set; its space may change, but not a log
+    flag."""
     from geyer_env import MODEL_VERSION
 
     a = study.user_attrs
+    if cutoffs is not None and a.get("cutoffs", co.OFF.to_dict()) != cutoffs.to_dict():
+        was = "on" if a.get("cutoffs", {}).get("enabled") else "off"
+        raise ConfigError(f"study '{study.study_name}' was run with early cut-offs {was}; "
+                          "resume it with the same setting (--no-cutoffs turns them off)")
     for key, now, flag in (("target_speed_m_s", task.target_speed, "--target-speed"),
                            ("duration_s", task.duration, "--duration")):
         if key in a and float(a[key]) != float(now):
@@ -441,6 +477,7 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
         "params": start.name, "params_source": start.source,
         "start_reflex": start.reflex, "start_options": start.options,
         "seed": cfg.seed, "model_version": MODEL_VERSION, "versions": package_versions(),
+        "cutoffs": _cutoffs(cfg).to_dict(),
         "created": _dt.datetime.now().isoformat(timespec="seconds"),
         "space_history": [],
     }
@@ -501,7 +538,8 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                 space_source=space.source, start={"reflex": start.reflex,
                                                   "options": start.options},
                 start_name=start.name,
-                task=(task.target_speed, task.duration, task.w_speed, task.w_effort))
+                task=(task.target_speed, task.duration, task.w_speed, task.w_effort),
+                cutoffs=_cutoffs(cfg).to_dict())
     c = counts(study)
     x0 = space.start_values(start)
     if c["best_number"] is not None:  # CMA-ES starts from the best trial so far
@@ -569,7 +607,7 @@ def optimize(cfg: Config) -> dict[str, Any]:
     storage = open_storage(url, cfg.heartbeat)
     try:
         study = optuna.load_study(study_name=cfg.study, storage=storage)
-        _check_resume(study, start, task, space)
+        _check_resume(study, start, task, space, _cutoffs(cfg))
     except KeyError:
         space.check_start(start)
         study = _create(cfg.study, storage, cfg, start, task, space)
