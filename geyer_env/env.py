@@ -79,7 +79,7 @@ class WalkerEnv(gym.Env):
         self.action_space = gym.spaces.Box(0.01, 1.0, shape=(14,), dtype=np.float64)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.SIZE,),
                                                 dtype=np.float64)
-        self._task_vec = self.task.vector()
+        self._task_vec = self.sim.task_vector()
         self._no_buf = np.zeros((2, 1, 1))
         self._no_gait = np.zeros(32)
         self._no_steps = np.zeros(15, dtype=np.int64)
@@ -134,7 +134,7 @@ class WalkerEnv(gym.Env):
                s.rp, s.ro, b.body_weight / b.hat_weight, b.body_weight, self._no_steps,
                self._no_buf, self._no_gait, b.joint_inertia, s.limits,
                bool(s.params.options["joint_limit_damping_cap"]), d.qfrc_applied, b.index,
-               self._task_vec)
+               self._task_vec, s.met)
         kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos, d.xfrc_applied,
                          b.index)
         reward = float(s.aux[kn.A_REWARD])

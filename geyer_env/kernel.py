@@ -33,8 +33,9 @@ from geyer_env.controllers.reflex import (
     G_TRAILING,
     reflex_step,
 )
-from geyer_env.fitness import step_reward
+from geyer_env.fitness import T_BODY_MASS, T_EFFORT_KIND, T_POWER_NORM, step_reward
 from geyer_env.joint_limits import soft_limit_torque
+from geyer_env.metabolics import BASAL_UMBERGER, BASAL_WANG, muscle_rates
 from geyer_env.model import I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
 from geyer_env.muscles import P_FMAX, P_LOPT, P_TAU_ACT, P_TAU_DEACT, ce_velocity, mtu_geometry
 
@@ -60,7 +61,9 @@ A_R_SPEED = 122
 A_R_EFFORT = 123
 A_EFFORT = 124    # mean F_MTU/F_max over the 14 muscles
 A_DONE = 125      # 0 = running, else a FALL_REASONS index
-N_AUX = 126
+A_MET_UMB = 126   # whole-body metabolic rate, Umberger 2003 (incl. basal) [W]
+A_MET_WANG = 127  # whole-body metabolic rate, Wang 2012 (incl. basal) [W]
+N_AUX = 128
 
 FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration",
                 "cutoff_posture", "cutoff_hip_window", "cutoff_touchdown_angle",
@@ -202,8 +205,9 @@ def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, bod
 
 @njit(cache=True)
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
-        dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task) -> None:
-    """Apply torques, compute stimulations, advance muscle states, score the step."""
+        dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met) -> None:
+    """Apply torques, compute stimulations, metabolic rates (``met``: metabolics.muscle_table),
+    advance muscle states, score the step."""
     for k in range(qfrc.shape[0]):
         qfrc[k] = 0.0
     for leg in range(2):
@@ -231,13 +235,30 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
             s = stim_in[i]
             stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
 
+    e_umb = BASAL_UMBERGER * task[T_BODY_MASS]
+    e_wang = BASAL_WANG * task[T_BODY_MASS]
+    for i in range(14):
+        u, w = muscle_rates(stim[i], mstate[0, i], mstate[1, i], aux[A_VCE + i],
+                            aux[A_FMTU + i], mus, met, i)
+        e_umb += u
+        e_wang += w
+    aux[A_MET_UMB] = e_umb
+    aux[A_MET_WANG] = e_wang
+
     for i in range(14):
         a = mstate[0, i]
         tau = mus[P_TAU_ACT, i] if stim[i] > a else mus[P_TAU_DEACT, i]
         mstate[0, i] = a + dt * (stim[i] - a) / tau
         mstate[1, i] = mstate[1, i] + dt * aux[A_VCE + i]
 
-    r, alive, speed, effort = step_reward(aux[A_HIP + 2], aux[A_EFFORT], dt, task)
+    kind = task[T_EFFORT_KIND]
+    if kind == 0.0:
+        effort = aux[A_EFFORT]
+    elif kind == 1.0:
+        effort = e_umb / task[T_POWER_NORM]
+    else:
+        effort = e_wang / task[T_POWER_NORM]
+    r, alive, speed, effort = step_reward(aux[A_HIP + 2], effort, dt, task)
     aux[A_REWARD] = r
     aux[A_R_ALIVE] = alive
     aux[A_R_SPEED] = speed
@@ -312,7 +333,7 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
               limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
-              cstate, xfrc, kp, kstate, total):
+              cstate, xfrc, kp, kstate, total, met):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
@@ -341,7 +362,7 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
         if aux[A_DONE] != 0.0:
             return s, int(aux[A_DONE]), total
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,
-            dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task)
+            dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met)
         apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx)
         total += aux[A_REWARD]
         if grf_full.shape[0] > 0:

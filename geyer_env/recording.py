@@ -30,4 +30,5 @@ def aux_names() -> list[str]:
     out += [f"trailing_{leg}" for leg in LEGS]
     out += [f"theta_TO_{leg}_rad" for leg in LEGS]
     out += ["reward", "reward_alive", "penalty_speed", "penalty_effort", "effort", "fall_code"]
+    out += ["metabolic_umberger_W", "metabolic_wang_W"]
     return out

@@ -24,6 +24,7 @@ from geyer_env.controllers import reflex
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import Task
 from geyer_env.joint_limits import LIMITS
+from geyer_env.metabolics import muscle_table
 from geyer_env.model import I_QPOS, Biped, diverged, initial_state, load_biped
 from geyer_env.muscles import (
     GEOMETRY,
@@ -112,6 +113,11 @@ class Simulation:
     def dt(self) -> float:
         return self.biped.dt
 
+    def task_vector(self) -> np.ndarray:
+        """The task as the kernel reads it, with this model's body mass."""
+        g = -float(self.model.opt.gravity[2])
+        return self.task.vector(body_mass=self.biped.body_mass, g=g)
+
     @property
     def grf_lag(self) -> int:
         """Steps by which ground forces reach the controller late (see controllers.reflex)."""
@@ -121,6 +127,7 @@ class Simulation:
         """GH10 initial state; A = 0.01, tendons exactly slack, empty delay lines."""
         self.rp = self.params.reflex_vector()
         self.ro = self.params.option_vector()
+        self.met = muscle_table(self.mus)  # muscle masses follow the current F_max, l_opt
         initial_state(self.biped, self.data,
                       trunk_pitch_deg=self.params.options["initial_trunk_pitch_deg"],
                       clearance=self.biped.contact_radius if self.contact == "mujoco" else 0.0)
@@ -174,9 +181,9 @@ class Simulation:
                 d.subtree_com, m.body_mass, d.qfrc_applied, b.index,
                 self.mus, self.geometry, self.l_mtu_ref, self.mstate, b.body_weight,
                 b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
-                self.gait, b.joint_inertia, self.limits, limit_cap, self.task.vector(),
+                self.gait, b.joint_inertia, self.limits, limit_cap, self.task_vector(),
                 self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
-                self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total)
+                self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met)
             done += steps
             total = ret
             if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence

@@ -82,6 +82,14 @@ def summarize(result, body_weight: float) -> dict[str, Any]:
     load = result.load_full[k0:k1 + 1]
     out["peak_grf_vertical_BW"] = float(load.max()) if len(load) else None
     out["mean_trunk_pitch_deg"] = float(np.degrees(theta[rows].mean())) if len(t) else None
+    # metabolic rate (gross, basal included) and cost of transport over the same window
+    mass = body_weight / 9.81
+    speed = out["mean_speed_m_s"]
+    for model in ("umberger", "wang"):
+        power = float(result.column(f"metabolic_{model}_W")[rows].mean()) if len(t) else None
+        out[f"metabolic_power_{model}_W"] = power
+        out[f"cost_of_transport_{model}_J_per_kg_m"] = (
+            power / (mass * speed) if power is not None and speed > 0.05 else None)
     return out
 
 

@@ -15,6 +15,7 @@ from geyer_env.controllers import params as pr
 from geyer_env.controllers import reflex as rf
 from geyer_env.fitness import Task
 from geyer_env.joint_limits import LIMITS
+from geyer_env.metabolics import muscle_table
 from geyer_env.model import (
     CONTACT_POINTS,
     I_DOF,
@@ -204,7 +205,8 @@ def test_pure_muscle_force_through_kernel_moves_joint_anatomically(muscle, j, di
     qfrc = np.zeros(m.nv)
     kn.act(obs, aux, moment, default_muscle_params(), mstate, np.zeros(14), False, 0.0,
            biped.dt, rp, ro, BW_OVER_HAT, BW, dsteps, buf, gait, biped.joint_inertia,
-           LIMITS.copy(), True, qfrc, idx, Task().vector())
+           LIMITS.copy(), True, qfrc, idx, Task().vector(),
+           muscle_table(default_muscle_params()))
     # the kernel's generalized forces are exactly JOINT_SIGN * moment * F on that leg
     expected = np.zeros(m.nv)
     for jj in range(3):

@@ -109,3 +109,21 @@ def test_a_diverging_simulation_ends_as_a_fall_with_its_reason() -> None:
     assert res.fell and res.fall_reason == "non_finite_state"
     assert res.steps < 10
     assert np.all(np.isfinite(res.records))
+
+
+def test_young_1_3_walks_at_its_target_speed() -> None:
+    """The shipped re-tuned set (experiments/young_1_3.md): 1.3 +- 0.05 m/s, no fall."""
+    sim = Simulation("young-1.3")
+    res = sim.run(15.0, record=True, record_every=20)
+    s = summarize(res, sim.biped.body_weight)
+    assert not s["fell"] and s["steady_state"]
+    assert s["mean_speed_m_s"] == pytest.approx(1.3, abs=0.05)
+
+
+@pytest.mark.slow
+def test_young_1_3_walks_60s_at_1_3() -> None:
+    sim = Simulation("young-1.3")
+    res = sim.run(60.0, record=True, record_every=20)
+    s = summarize(res, sim.biped.body_weight)
+    assert not s["fell"] and s["time_alive_s"] == pytest.approx(60.0)
+    assert s["mean_speed_m_s"] == pytest.approx(1.3, abs=0.05)
