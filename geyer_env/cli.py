@@ -52,6 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="target speed of the fitness [m/s] (default 1.3)")
     s.add_argument("--seed", type=int, default=0,
                    help="seed, stored with the results (the healthy model is deterministic)")
+    s.add_argument("--effort", choices=("force", "umberger", "wang"), default="force",
+                   help="effort term of the fitness (default force)")
     s.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
                    help="ground contact: MuJoCo's soft contact (default) or Geyer's own law "
                         "(needs --timestep <= 2e-05; that is its default)")
@@ -91,6 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--export", default=None, help="write the best parameters to this TOML file")
     o.add_argument("--heartbeat", type=int, default=5,
                    help="heartbeat interval of running trials [s] (grace period 3x; default 5)")
+    o.add_argument("--effort", choices=("force", "umberger", "wang"), default="force",
+                   help="effort term of the fitness: the thesis' muscle-force sum (default) or "
+                        "a metabolic model, Umberger 2003 / Wang 2012, as cost of transport")
     o.add_argument("--no-cutoffs", action="store_true",
                    help="run every trial to the end (default: the thesis' early cut-offs: "
                         "posture, hip window, foot angles, behind the best trial)")
@@ -118,7 +123,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from geyer_env.summary import file_sha256, package_versions, summarize
 
     params = pr.load(args.params)
-    task = Task(target_speed=args.target_speed, duration=args.duration)
+    task = Task(target_speed=args.target_speed, duration=args.duration, effort=args.effort)
     sim = Simulation(params, timestep=args.timestep, task=task, contact=args.contact)
     dt = sim.dt
     if args.record_hz > 1.0 / dt + 1e-9:
@@ -155,6 +160,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "duration_requested_s": args.duration,
         "timestep_s": dt,
         "contact": args.contact,
+        "effort": args.effort,
         "target_speed_m_s": args.target_speed,
         "record_hz": 1.0 / (every * dt),
         "model_version": MODEL_VERSION,
@@ -213,7 +219,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                             target_speed=args.target_speed, duration=args.duration,
                             params=args.params, space=args.space, seed=args.seed,
                             export=args.export, heartbeat=args.heartbeat, quiet=args.quiet,
-                            cutoffs=not args.no_cutoffs))
+                            cutoffs=not args.no_cutoffs, effort=args.effort))
     except KeyboardInterrupt:
         print("geyer-gait optimize: interrupted; run the same command again to continue",
               file=sys.stderr)

@@ -532,3 +532,24 @@ def test_trials_record_which_cutoff_ended_them_and_when(tmp_path):
             "--target-speed", str(speed), "--duration", str(dur), "--params", "gh2010",
             "--quiet", "--no-cutoffs", cwd=tmp_path)
     assert r.returncode == 2 and "cut-offs" in r.stderr
+
+
+def test_metabolic_effort_study_scores_with_the_umberger_model(tmp_path):
+    name, dur = "met", 2.0
+    r = cli("optimize", "--study", name, "--sampler", "random", "--trials", "2",
+            "--target-speed", "1.3", "--duration", str(dur), "--effort", "umberger",
+            "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, name)
+    assert study.user_attrs["effort"] == "umberger"
+    first = sorted(study.get_trials(), key=lambda t: t.number)[0]
+    from geyer_env.cutoffs import Cutoffs
+
+    ref = Simulation("default", task=Task(target_speed=1.3, duration=dur, effort="umberger"),
+                     cutoffs=Cutoffs()).run(dur)
+    force = Simulation("default", task=Task(target_speed=1.3, duration=dur),
+                       cutoffs=Cutoffs()).run(dur)
+    assert first.value == ref.episode_return != force.episode_return
+    r = cli("optimize", "--study", name, "--sampler", "random", "--trials", "3",
+            "--target-speed", "1.3", "--duration", str(dur), "--quiet", cwd=tmp_path)
+    assert r.returncode == 2 and "--effort" in r.stderr

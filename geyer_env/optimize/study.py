@@ -76,6 +76,7 @@ class Config:
     heartbeat: int = 5
     quiet: bool = False
     cutoffs: bool = True
+    effort: str = "force"
 
 
 # --------------------------------------------------------------------------- storage
@@ -380,7 +381,7 @@ class WorkerSpec:
     space_source: str
     start: dict[str, Any]
     start_name: str
-    task: tuple[float, float, float, float]
+    task: tuple[float, float, float, float, str]
     x0: dict[str, float]
     cutoffs: dict[str, Any] = dataclasses.field(default_factory=lambda: co.OFF.to_dict())
 
@@ -423,7 +424,7 @@ def _task(cfg: Config) -> Task:
         raise ConfigError(f"--target-speed {cfg.target_speed:g} m/s is outside (0, 5]")
     if not (0.0 < cfg.duration <= 3600.0):
         raise ConfigError(f"--duration {cfg.duration:g} s is outside (0, 3600]")
-    return Task(target_speed=cfg.target_speed, duration=cfg.duration)
+    return Task(target_speed=cfg.target_speed, duration=cfg.duration, effort=cfg.effort)
 
 
 def _check_config(cfg: Config) -> None:
@@ -453,6 +454,10 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         if key in a and float(a[key]) != float(now):
             raise ConfigError(f"study '{study.study_name}' was created with {flag} {a[key]:g}; "
                               f"got {now:g} (its trial values would not be comparable)")
+    if a.get("effort", "force") != task.effort:
+        raise ConfigError(f"study '{study.study_name}' was created with --effort "
+                          f"{a.get('effort', 'force')}; got {task.effort} (its trial values "
+                          "would not be comparable)")
     if "start_reflex" in a and (a["start_reflex"] != start.reflex
                                 or a.get("start_options") != start.options):
         raise ConfigError(f"study '{study.study_name}' started from the set "
@@ -473,7 +478,7 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
     study = optuna.create_study(study_name=study_name, storage=storage, direction="maximize")
     attrs = {
         "target_speed_m_s": task.target_speed, "duration_s": task.duration,
-        "w_speed": task.w_speed, "w_effort": task.w_effort,
+        "w_speed": task.w_speed, "w_effort": task.w_effort, "effort": task.effort,
         "params": start.name, "params_source": start.source,
         "start_reflex": start.reflex, "start_options": start.options,
         "seed": cfg.seed, "model_version": MODEL_VERSION, "versions": package_versions(),
@@ -538,7 +543,8 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                 space_source=space.source, start={"reflex": start.reflex,
                                                   "options": start.options},
                 start_name=start.name,
-                task=(task.target_speed, task.duration, task.w_speed, task.w_effort),
+                task=(task.target_speed, task.duration, task.w_speed, task.w_effort,
+                      task.effort),
                 cutoffs=_cutoffs(cfg).to_dict())
     c = counts(study)
     x0 = space.start_values(start)
