@@ -386,8 +386,9 @@ def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
 
 
 def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_path):
-    # --no-cutoffs: every trial runs its whole duration, so there is a RUNNING trial to kill
-    args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1", "--no-cutoffs")
+    # --no-cutoffs and 20 s walks (~0.5 s each): there is a RUNNING trial to see and kill
+    args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1", "--no-cutoffs",
+                         "--duration", "20")
     p = _popen(args, tmp_path)
     number, pid = _wait_running_trial(tmp_path / "runs" / "studies" / "k.db", "k")
     os.kill(pid, signal.SIGKILL)  # the first trial of a fresh worker lasts > 0.3 s
@@ -412,7 +413,8 @@ def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_
 
 
 def test_sigkill_of_the_whole_command_then_rerun_completes_through_the_heartbeat(tmp_path):
-    args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1", "--no-cutoffs")
+    args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1", "--no-cutoffs",
+                         "--duration", "20")
     p = _popen(args, tmp_path, start_new_session=True)
     number, _ = _wait_running_trial(tmp_path / "runs" / "studies" / "h.db", "h")
     os.killpg(p.pid, signal.SIGKILL)  # parent and workers: nobody is left to clean up
