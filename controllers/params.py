@@ -18,7 +18,6 @@ Every value is checked against its allowed range; errors name the field and the 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -274,22 +273,10 @@ def from_mapping(data: dict[str, Any], name: str = "custom", source: str = "") -
 
 def load(name_or_path: str | Path) -> ReflexParams:
     """Load a shipped set by name (``gh2010``, ``default``, ...) or a TOML file by path."""
-    text_name = str(name_or_path)
-    path = params_dir() / f"{text_name}.toml"
-    name = text_name
-    if not path.is_file():
-        path = Path(text_name)
-        name = path.stem
-        if not path.is_file():
-            raise ConfigError(f"parameter set '{text_name}' not found: not a shipped set "
-                              f"({', '.join(shipped())}) and no such file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: malformed TOML: {e}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read: {e}") from None
-    return from_mapping(data, name=name, source=str(path))
+    from geyer_env.tomlfiles import read
+
+    data, path = read(name_or_path, params_dir(), "parameter set")
+    return from_mapping(data, name=path.stem, source=str(path))
 
 
 def table1() -> ReflexParams:

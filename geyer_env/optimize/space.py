@@ -22,7 +22,6 @@ rejects it), and :func:`check_against_study` says so before anything is written.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -98,19 +97,9 @@ def shipped() -> list[str]:
 
 def load(name_or_path: str | Path = "table1") -> Space:
     """Read and validate a space by shipped name (``table1``) or file path."""
-    text = str(name_or_path)
-    path = spaces_dir() / f"{text}.toml"
-    if not path.is_file():
-        path = Path(text)
-        if not path.is_file():
-            raise ConfigError(f"space '{text}' not found: not a shipped space "
-                              f"({', '.join(shipped())}) and no such file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: malformed TOML: {e}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read: {e}") from None
+    from geyer_env.tomlfiles import read
+
+    data, path = read(name_or_path, spaces_dir(), "space")
     return from_mapping(data, source=str(path))
 
 
