@@ -48,30 +48,34 @@ CONTACT_THRESHOLD_N = 1.0
 MIN_SWING_FOR_STEP_S = 0.05
 
 
-def delay_steps(dt: float, options: np.ndarray, grf_lag: int = 1) -> np.ndarray:
+def delay_steps(dt: float, options: np.ndarray, grf_lag: int = 1,
+                delay_factor: float = 1.0) -> np.ndarray:
     """Ring-buffer lag (in steps) of each delayed signal for time step ``dt`` [s].
 
     ``grf_lag``: steps by which ground-force samples already arrive late (1 with MuJoCo's
     contact, whose forces are known after the step; 0 with Geyer's contact law).
+    ``delay_factor``: scales every nominal neural delay (20/10/5 ms, the contralateral-load and
+    stance-flag delays) before rounding to steps, e.g. a condition's ``neural.delay_factor``.
     """
-    long_n = round(0.020 / dt)
-    mid_n = round(0.010 / dt)
-    short_n = round(0.005 / dt)
+    f = float(delay_factor)
+    long_n = round(0.020 * f / dt)
+    mid_n = round(0.010 * f / dt)
+    short_n = round(0.005 * f / dt)
     n = np.zeros(N_SIGNALS, dtype=np.int64)
     n[[D_F_SOL, D_F_GAS, D_L_TA]] = long_n
     n[[D_F_VAS, D_PHI_K, D_DPHI_K]] = mid_n
     n[[D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, D_THETA, D_DTHETA]] = short_n
     # Ground-force signals may arrive late already.
     n[D_LOAD] = max(short_n - grf_lag, 0)
-    n[D_GRF] = max(round(options[pr.O_CONTRA_DELAY] * 1e-3 / dt) - grf_lag, 0)
-    n[D_STANCE] = max(round(options[pr.O_STANCE_DELAY] * 1e-3 / dt) - grf_lag, 0)
+    n[D_GRF] = max(round(options[pr.O_CONTRA_DELAY] * 1e-3 * f / dt) - grf_lag, 0)
+    n[D_STANCE] = max(round(options[pr.O_STANCE_DELAY] * 1e-3 * f / dt) - grf_lag, 0)
     return n
 
 
-def new_state(dt: float, options: np.ndarray,
-              grf_lag: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def new_state(dt: float, options: np.ndarray, grf_lag: int = 1,
+              delay_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fresh controller state: (delay steps, ring buffer (2, N_SIGNALS, L), gait state)."""
-    n = delay_steps(dt, options, grf_lag)
+    n = delay_steps(dt, options, grf_lag, delay_factor)
     buf = np.zeros((2, N_SIGNALS, int(n.max()) + 1))
     gait = np.zeros(N_GAIT)
     return n, buf, gait
@@ -267,9 +271,10 @@ class ReflexPolicy:
     """
 
     def __init__(self, params: pr.ReflexParams, dt: float, body_weight: float,
-                 hat_weight: float, grf_lag: int = 1) -> None:
+                 hat_weight: float, grf_lag: int = 1, delay_factor: float = 1.0) -> None:
         self.params = params
         self.dt = float(dt)
+        self.delay_factor = float(delay_factor)
         self.rp = params.reflex_vector()
         self.ro = params.option_vector()
         self.bw = float(body_weight)
@@ -279,7 +284,8 @@ class ReflexPolicy:
 
     def reset(self) -> None:
         """Empty the delay lines and forget the gait state (start of an episode)."""
-        self.n, self.buf, self.gait = new_state(self.dt, self.ro, self.grf_lag)
+        self.n, self.buf, self.gait = new_state(self.dt, self.ro, self.grf_lag,
+                                                self.delay_factor)
         self.t = 0.0
         self.step_index = 0
 

@@ -43,6 +43,7 @@ from geyer_env.muscles import (
     P_LOPT,
     P_VMAX,
     P_W,
+    P_W_PE,
     buffer_force,
     ce_force_length,
     parallel_force,
@@ -72,7 +73,7 @@ def muscle_table(mus: np.ndarray) -> np.ndarray:
 def _active_ce_force(a: float, l_norm: float, f_mtu: float, mus: np.ndarray, i: int) -> float:
     w = mus[P_W, i]
     f_l = ce_force_length(l_norm, w, mus[P_LNC, i])
-    f_pe = parallel_force(l_norm, w)
+    f_pe = parallel_force(l_norm, mus[P_W_PE, i])
     denom = a * f_l + f_pe
     if denom < 1e-6:
         return 0.0

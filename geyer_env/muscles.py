@@ -36,11 +36,15 @@ ANKLE, KNEE, HIP = range(3)
 # ---------------------------------------------------------------------------------------------
 # Muscle mechanics parameters: rows of the (N_MUSCLE_PARAMS, 14) array ``mus``.
 # ---------------------------------------------------------------------------------------------
+#: ``P_W`` is the width of the active force-length curve, ``P_W_PE`` the strain (in l_opt) at
+#: which the parallel element reaches F_max; GH10 uses the same w for both (so does the default),
+#: and an aged muscle's stiffer PE (Thelen 2003) scales only ``P_W_PE``.
 (P_FMAX, P_VMAX, P_LOPT, P_LSLACK, P_EPS_REF, P_W, P_LNC, P_N, P_K, P_TAU_ACT,
- P_TAU_DEACT) = range(11)
-N_MUSCLE_PARAMS = 11
+ P_TAU_DEACT, P_W_PE) = range(12)
+N_MUSCLE_PARAMS = 12
 MUSCLE_PARAM_NAMES: tuple[str, ...] = (
     "F_max", "v_max", "l_opt", "l_slack", "eps_ref", "w", "ln_c", "N", "K", "tau_act", "tau_deact",
+    "w_PE",
 )
 
 #: Per-muscle values of GH10 (Geyer's NMS_Model_MechInit): F_max [N], v_max [l_opt/s],
@@ -106,7 +110,7 @@ def default_muscle_params() -> np.ndarray:
             f_max, v_max, l_opt, l_slack = GH10_MUSCLES[name]
             i = leg * N_PER_LEG + m
             mus[:, i] = (f_max, v_max, l_opt, l_slack, EPS_REF, WIDTH, math.log(C_RESIDUAL),
-                         N_ECC, K_CURV, TAU_ACTIVATION, TAU_ACTIVATION)
+                         N_ECC, K_CURV, TAU_ACTIVATION, TAU_ACTIVATION, WIDTH)
     return mus
 
 
@@ -140,7 +144,10 @@ def ce_force_length(l_ce_norm: float, w: float, ln_c: float) -> float:
 
 @njit(cache=True)
 def parallel_force(l_ce_norm: float, w: float) -> float:
-    """Parallel elasticity f_PE = ((l - 1)/w)^2 for l = l_CE/l_opt > 1, else 0 (units F_max)."""
+    """Parallel elasticity f_PE = ((l - 1)/w)^2 for l = l_CE/l_opt > 1, else 0 (units F_max).
+
+    ``w`` is the PE width (``mus[P_W_PE]``): the strain at which f_PE = 1.
+    """
     if l_ce_norm <= 1.0:
         return 0.0
     x = (l_ce_norm - 1.0) / w
@@ -200,7 +207,7 @@ def ce_velocity(activation: float, l_ce: float, l_mtu: float, mus: np.ndarray, i
     l_norm = l_ce / l_opt
     f_se = tendon_force(l_mtu - l_ce, mus[P_LSLACK, i], mus[P_EPS_REF, i])
     f_l = ce_force_length(l_norm, w, mus[P_LNC, i])
-    denom = activation * f_l + parallel_force(l_norm, w)
+    denom = activation * f_l + parallel_force(l_norm, mus[P_W_PE, i])
     if denom < 1e-6:
         denom = 1e-6
     f_v = (f_se + buffer_force(l_norm, w)) / denom
