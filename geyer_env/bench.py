@@ -33,12 +33,12 @@ def _rss_mb() -> float:
 
 def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
             timestep: float | None = None, memory_check_s: float = 30.0,
-            contact: str = "mujoco") -> dict:
+            contact: str = "mujoco", conditions: object = None) -> dict:
     """Median microseconds per step of the bare and the full step, and derived ratios.
 
     With ``contact="geyer"`` the bare step has no contact at all (the law lives in the kernel).
     """
-    sim = Simulation(params, timestep=timestep, contact=contact)
+    sim = Simulation(params, timestep=timestep, contact=contact, conditions=conditions)
     dt = sim.dt
     sim.run(0.2)  # compile / load the kernel
     model = sim.model
@@ -76,6 +76,7 @@ def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
     return {
         "timestep_s": dt,
         "contact": contact,
+        "conditions": sim.conditions.names,
         "bare_us_per_step": b,
         "full_us_per_step": f,
         "full_over_bare": f / b,

@@ -51,7 +51,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--target-speed", type=_positive("--target-speed"), default=1.3,
                    help="target speed of the fitness [m/s] (default 1.3)")
     s.add_argument("--seed", type=int, default=0,
-                   help="seed, stored with the results (the healthy model is deterministic)")
+                   help="seed of the conditions' random numbers (spasticity), stored with the "
+                        "results (the model is otherwise deterministic)")
+    s.add_argument("--condition", action="append", default=None, metavar="NAME|FILE",
+                   help="apply a condition (shipped name such as aged, exo-ankle, or a TOML "
+                        "file); repeat to combine")
     s.add_argument("--effort", choices=("force", "umberger", "wang"), default="force",
                    help="effort term of the fitness (default force)")
     s.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
@@ -69,6 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--params", default="default", help="parameter set to walk with")
     b.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
                    help="ground contact model (default mujoco)")
+    b.add_argument("--condition", action="append", default=None, metavar="NAME|FILE",
+                   help="apply a condition (repeatable)")
     b.add_argument("--memory-check", type=float, default=30.0,
                    help="simulated seconds of the memory check (0 = skip; default 30)")
 
@@ -88,7 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--params", default="default", help="starting set: name or TOML file")
     o.add_argument("--space", default="table1", help="parameter space: name or TOML file "
                    "(default table1: GH10 Table I ranges)")
-    o.add_argument("--condition", default=None, help="(not yet supported)")
+    o.add_argument("--condition", action="append", default=None, metavar="NAME|FILE",
+                   help="apply a condition to every trial (repeatable); a space file may name "
+                        "its fields, e.g. [space.\"exo.peak_torque_Nm\"]")
     o.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
     o.add_argument("--export", default=None, help="write the best parameters to this TOML file")
     o.add_argument("--heartbeat", type=int, default=5,
@@ -116,6 +124,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from geyer_env import MODEL_VERSION, paths
+    from geyer_env import conditions as cn
     from geyer_env.controllers import params as pr
     from geyer_env.errors import ConfigError
     from geyer_env.fitness import Task
@@ -123,14 +132,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from geyer_env.summary import file_sha256, package_versions, summarize
 
     params = pr.load(args.params)
+    conditions = cn.resolve(args.condition)
     task = Task(target_speed=args.target_speed, duration=args.duration, effort=args.effort)
-    sim = Simulation(params, timestep=args.timestep, task=task, contact=args.contact)
+    sim = Simulation(params, timestep=args.timestep, task=task, contact=args.contact,
+                     conditions=conditions, seed=args.seed)
     dt = sim.dt
     if args.record_hz > 1.0 / dt + 1e-9:
         raise ConfigError(f"--record-hz {args.record_hz:g} exceeds the simulation rate "
                           f"{1.0 / dt:g} Hz")
     every = max(1, int(round(1.0 / (args.record_hz * dt))))
-    out = Path(args.out or Path("runs") / params.name)
+    out = Path(args.out or Path("runs") / "+".join([params.name] + conditions.names))
     out.mkdir(parents=True, exist_ok=True)
 
     bar = None
@@ -150,7 +161,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
 
-    summary = summarize(res, sim.biped.body_weight)
+    summary = summarize(res, sim.biped.body_weight, conditions)
+    summary.setdefault("conditions", [])
     summary.update({
         "params_name": params.name,
         "params_source": params.source,
@@ -197,7 +209,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise ConfigError(f"--repeats must be >= 1, got {args.repeats}")
     r = measure(duration=args.duration, repeats=args.repeats, params=args.params,
                 timestep=args.timestep, memory_check_s=args.memory_check,
-                contact=args.contact)
+                contact=args.contact, conditions=args.condition)
     if args.json:
         print(json.dumps(r))
     else:
@@ -208,18 +220,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def cmd_optimize(args: argparse.Namespace) -> int:
     from geyer_env.optimize.study import Config, optimize
 
-    if args.condition is not None:
-        from geyer_env.errors import ConfigError
-
-        raise ConfigError("--condition is not yet supported (conditions come with the "
-                          "pathology and device tools)")
     try:
         r = optimize(Config(study=args.study, storage=args.storage, sampler=args.sampler,
                             trials=args.trials, workers=args.workers,
                             target_speed=args.target_speed, duration=args.duration,
                             params=args.params, space=args.space, seed=args.seed,
                             export=args.export, heartbeat=args.heartbeat, quiet=args.quiet,
-                            cutoffs=not args.no_cutoffs, effort=args.effort))
+                            cutoffs=not args.no_cutoffs, effort=args.effort,
+                            conditions=tuple(args.condition or ())))
     except KeyboardInterrupt:
         print("geyer-gait optimize: interrupted; run the same command again to continue",
               file=sys.stderr)
@@ -227,7 +235,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     best = "none" if r["best"] is None else f"{r['best']:.4f} (trial {r['best_number']})"
     print(f"study {r['study']}: {r['complete']} complete, {r['fail']} failed trials; best "
           f"fitness {best}; storage {r['storage']}"
-          + (f"; best parameters in {r['export']}" if "export" in r else ""))
+          + (f"; best parameters in {r['export']}" if "export" in r else "")
+          + (f", best conditions in {', '.join(r['export_conditions'])}"
+             if "export_conditions" in r else ""))
     return 0
 
 

@@ -52,7 +52,7 @@ class WalkerEnv(gym.Env):
                  max_episode_seconds: float = 10.0, timestep: float | None = None,
                  w_speed: float = 0.3, w_effort: float = 0.2, render_mode: str | None = None,
                  width: int = 640, height: int = 480, contact: str = "mujoco",
-                 cutoffs: Cutoffs = OFF) -> None:
+                 cutoffs: Cutoffs = OFF, conditions: object = None, seed: int = 0) -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
@@ -65,7 +65,7 @@ class WalkerEnv(gym.Env):
         self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
                          w_speed=w_speed, w_effort=w_effort)
         self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact,
-                              cutoffs=cutoffs)
+                              cutoffs=cutoffs, conditions=conditions, seed=seed)
         self.render_mode = render_mode
         self.width, self.height = width, height
         self._renderer: mujoco.Renderer | None = None
@@ -94,7 +94,8 @@ class WalkerEnv(gym.Env):
         """The reflex controller of this env's parameter set, as a fresh policy."""
         b = self.sim.biped
         return ReflexPolicy(self.sim.params, self.sim.dt, b.body_weight, b.hat_weight,
-                            grf_lag=self.sim.grf_lag)
+                            grf_lag=self.sim.grf_lag,
+                            delay_factor=self.sim.conditions.delay_factor)
 
     def _sense(self) -> None:
         s, d, b = self.sim, self.sim.data, self.sim.biped
@@ -111,8 +112,14 @@ class WalkerEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        """Back to the GH10 initial state (deterministic; ``seed`` seeds ``np_random`` only)."""
+        """Back to the GH10 initial state (deterministic). ``seed`` seeds ``np_random`` and,
+        from then on, the conditions' random numbers (as ``Simulation(seed=...)``); without it
+        they keep the constructor's ``seed``."""
         super().reset(seed=seed)
+        if seed is not None:
+            s = self.sim
+            s.seed = seed
+            s.kcond = s.conditions.kernel(s.dt, seed)
         self.sim.reset()
         self._steps = 0
         self._sense()
@@ -134,7 +141,8 @@ class WalkerEnv(gym.Env):
                s.rp, s.ro, b.body_weight / b.hat_weight, b.body_weight, self._no_steps,
                self._no_buf, self._no_gait, b.joint_inertia, s.limits,
                bool(s.params.options["joint_limit_damping_cap"]), d.qfrc_applied, b.index,
-               self._task_vec, s.met)
+               self._task_vec, s.met, s.kcond.cmus, s.kcond.cdev, s.cst, s.hbuf,
+               d.xfrc_applied)
         kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos, d.xfrc_applied,
                          b.index)
         reward = float(s.aux[kn.A_REWARD])

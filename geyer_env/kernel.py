@@ -24,6 +24,7 @@ import numba.experimental.function_type  # noqa: F401  (registers WrapperAddress
 import numpy as np
 from numba import njit, types
 
+from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env import observation as ob
 from geyer_env.contact import C_MODEL, point_force, update_mode
@@ -63,7 +64,15 @@ A_EFFORT = 124    # mean F_MTU/F_max over the 14 muscles
 A_DONE = 125      # 0 = running, else a FALL_REASONS index
 A_MET_UMB = 126   # whole-body metabolic rate, Umberger 2003 (incl. basal) [W]
 A_MET_WANG = 127  # whole-body metabolic rate, Wang 2012 (incl. basal) [W]
-N_AUX = 128
+# conditions (geyer_env.conditions); left at their reset values when no condition uses them
+A_SPAS = 128      # 14 spasticity random factor r applied to the stimulation (1 = none)
+A_TAU_EXO = 142   # 6 device torque per joint (ankle, knee, hip; right then left) [N m], Geyer sign
+A_P_EXO = 148     # 2 device power tau * dphi per leg [W]
+A_W_EXO = 150     # 2 device work per leg since the start [J]
+A_W_EXO_POS = 152  # 2 positive device work per leg since the start [J]
+A_PHASE = 154     # 2 gait phase per leg [% stride] as the device sees it (-1: none yet)
+A_PUSH = 156      # horizontal external force on the HAT [N]
+N_AUX = 157
 
 FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration",
                 "cutoff_posture", "cutoff_hip_window", "cutoff_touchdown_angle",
@@ -204,10 +213,118 @@ def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, bod
 
 
 @njit(cache=True)
+def condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf) -> None:
+    """Spasticity (thesis 5.3.2) and hyper-reflexes on this step's stimulations, in place:
+    S <- clip(S r + tone + hyper, 0.01, 1), r = 1 + (k - 1) U, U = conditions.uniform(seed,
+    muscle, step // hold_steps); hyper = K_V [v/l_opt - v0]+ + K_L [l/l_opt - l0]+ + K_F F/F_max
+    of the signals ``delay`` steps ago (ring ``hbuf``, zeros before the start)."""
+    if cdev[cn.CD_SPAS] == 0.0:
+        return
+    k = int(cst[cn.CS_STEP])
+    hyper = cdev[cn.CD_HYPER] != 0.0
+    L = hbuf.shape[2]
+    head = int(cst[cn.CS_HEAD])
+    if hyper:
+        for i in range(14):
+            hbuf[0, i, head] = obs[ob.V + i]
+            hbuf[1, i, head] = obs[ob.L + i]
+            hbuf[2, i, head] = obs[ob.F + i]
+    for i in range(14):
+        r = 1.0
+        kmax = cmus[cn.CM_K, i]
+        if kmax > 1.0:
+            r = 1.0 + (kmax - 1.0) * cn.uniform(cdev[cn.CD_SEED], i, k // int(cmus[cn.CM_HOLD, i]))
+        s = stim[i] * r + cmus[cn.CM_TONE, i]
+        if hyper:
+            j = (head - int(cmus[cn.CM_DELAY, i])) % L
+            v = hbuf[0, i, j] - cmus[cn.CM_V0, i]
+            if v > 0.0:
+                s += cmus[cn.CM_KV, i] * v
+            x = hbuf[1, i, j] - cmus[cn.CM_L0, i]
+            if x > 0.0:
+                s += cmus[cn.CM_KL, i] * x
+            s += cmus[cn.CM_KF, i] * hbuf[2, i, j]
+        stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
+        aux[A_SPAS + i] = r
+    if hyper:
+        cst[cn.CS_HEAD] = (head + 1) % L
+
+
+@njit(cache=True)
+def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
+    """Device torque (added to ``qfrc``) and pushes (``xfrc`` of the HAT) of this step.
+
+    The device tracks each leg's heel strikes (load above 1 N after >= 50 ms without, from this
+    step's contact flag) and stride times; see geyer_env.conditions for the profile."""
+    k = int(cst[cn.CS_STEP])
+    if cdev[cn.CD_EXO] != 0.0:
+        j = int(cdev[cn.CD_EXO_JOINT])
+        navg = cn.N_STRIDE_AVG
+        for leg in range(2):
+            c = aux[A_CONTACT + leg]
+            prev = cst[cn.CS_PREV + leg]
+            if prev < 0.0 and c < 0.5:  # a leg that starts in the air is off since the start
+                cst[cn.CS_OFF + leg] = k
+            elif prev >= 0.0:
+                if prev > 0.5 and c < 0.5:
+                    cst[cn.CS_OFF + leg] = k
+                elif prev < 0.5 and c > 0.5 and cst[cn.CS_OFF + leg] >= 0.0 \
+                        and k - cst[cn.CS_OFF + leg] >= cdev[cn.CD_MIN_SWING]:
+                    hs = cst[cn.CS_HS + leg]
+                    if hs >= 0.0:
+                        n = int(cst[cn.CS_NSTR + leg])
+                        cst[cn.CS_STRIDES + navg * leg + n % navg] = (k - hs) * dt
+                        cst[cn.CS_NSTR + leg] = n + 1
+                    cst[cn.CS_HS + leg] = k
+            cst[cn.CS_PREV + leg] = c
+            tau = 0.0
+            phase = -1.0
+            hs = cst[cn.CS_HS + leg]
+            if hs >= 0.0:
+                n = min(int(cst[cn.CS_NSTR + leg]), navg)
+                if n == 0:
+                    stride = cdev[cn.CD_EXO_STRIDE0]
+                else:
+                    stride = 0.0
+                    for q in range(n):
+                        stride += cst[cn.CS_STRIDES + navg * leg + q]
+                    stride /= n
+                phase = 100.0 * (k - hs) * dt / stride
+                if cdev[cn.CD_EXO_R + leg] != 0.0:
+                    tau = cdev[cn.CD_EXO_PEAK] * cn.exo_shape(
+                        phase, cdev[cn.CD_EXO_TPEAK], cdev[cn.CD_EXO_RISE], cdev[cn.CD_EXO_FALL])
+            aux[A_PHASE + leg] = phase
+            aux[A_TAU_EXO + 3 * leg + j] = tau
+            sign = -1.0 if j == 1 else 1.0
+            qfrc[idx[I_DOF + 3 + 3 * leg + j]] += sign * tau
+            p = tau * obs[ob.DPHI + 3 * leg + j]
+            aux[A_P_EXO + leg] = p
+            cst[cn.CS_WORK + leg] += p * dt
+            if p > 0.0:
+                cst[cn.CS_WORK_POS + leg] += p * dt
+            aux[A_W_EXO + leg] = cst[cn.CS_WORK + leg]
+            aux[A_W_EXO_POS + leg] = cst[cn.CS_WORK_POS + leg]
+    npush = int(cdev[cn.CD_NPUSH])
+    if npush > 0:
+        f = 0.0
+        for e in range(npush):
+            s0 = cdev[cn.CD_PUSH + 3 * e]
+            if s0 <= k < s0 + cdev[cn.CD_PUSH + 3 * e + 1]:
+                f += cdev[cn.CD_PUSH + 3 * e + 2]
+        hat = idx[I_HAT]
+        xfrc[hat, 0] = f
+        aux[A_PUSH] = f
+
+
+@njit(cache=True)
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
-        dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met) -> None:
+        dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus, cdev,
+        cst, hbuf, xfrc) -> None:
     """Apply torques, compute stimulations, metabolic rates (``met``: metabolics.muscle_table),
-    advance muscle states, score the step."""
+    advance muscle states, score the step.
+
+    ``cmus``, ``cdev``, ``cst``, ``hbuf``: the conditions' arrays and state
+    (geyer_env.conditions); ``xfrc``: MuJoCo's xfrc_applied (a push writes the HAT's row)."""
     for k in range(qfrc.shape[0]):
         qfrc[k] = 0.0
     for leg in range(2):
@@ -222,6 +339,7 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
             aux[A_TAU_LIM + 3 * leg + j] = tau_l
             sign = -1.0 if j == 1 else 1.0
             qfrc[idx[I_DOF + 3 + 3 * leg + j]] = sign * (tau_m + tau_l)
+    condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx)
 
     stim = aux[A_STIM:A_STIM + 14]
     if use_reflex:
@@ -234,6 +352,7 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         for i in range(14):
             s = stim_in[i]
             stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
+    condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf)
 
     e_umb = BASAL_UMBERGER * task[T_BODY_MASS]
     e_wang = BASAL_WANG * task[T_BODY_MASS]
@@ -263,6 +382,7 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     aux[A_R_ALIVE] = alive
     aux[A_R_SPEED] = speed
     aux[A_R_EFFORT] = effort
+    cst[cn.CS_STEP] += 1.0
 
 
 @njit(cache=True)
@@ -333,7 +453,7 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
               limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
-              cstate, xfrc, kp, kstate, total, met):
+              cstate, xfrc, kp, kstate, total, met, cmus, cdev, cst, hbuf):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
@@ -362,7 +482,8 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
         if aux[A_DONE] != 0.0:
             return s, int(aux[A_DONE]), total
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,
-            dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met)
+            dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus,
+            cdev, cst, hbuf, xfrc)
         apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx)
         total += aux[A_REWARD]
         if grf_full.shape[0] > 0:

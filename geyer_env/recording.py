@@ -31,4 +31,12 @@ def aux_names() -> list[str]:
     out += [f"theta_TO_{leg}_rad" for leg in LEGS]
     out += ["reward", "reward_alive", "penalty_speed", "penalty_effort", "effort", "fall_code"]
     out += ["metabolic_umberger_W", "metabolic_wang_W"]
+    # conditions (geyer_env.conditions)
+    out += [f"spastic_factor_{m}" for m in mus]
+    out += [f"tau_exo_{j}_Nm" for j in joints]
+    out += [f"power_exo_{leg}_W" for leg in LEGS]
+    out += [f"work_exo_{leg}_J" for leg in LEGS]
+    out += [f"work_exo_positive_{leg}_J" for leg in LEGS]
+    out += [f"gait_phase_{leg}_pct" for leg in LEGS]
+    out += ["push_force_N"]
     return out

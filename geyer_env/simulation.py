@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env import kernel as kn
 from geyer_env import observation as ob
@@ -73,12 +74,19 @@ def record_columns(biped: Biped) -> list[str]:
 
 
 class Simulation:
-    """The GH10 walker driven by its reflex controller, stepped in compiled code."""
+    """The GH10 walker driven by its reflex controller, stepped in compiled code.
+
+    ``conditions``: names, files or :class:`geyer_env.conditions.Condition` objects (or a
+    ``ConditionSet``) applied to the model (see geyer_env.conditions); ``seed`` seeds their
+    random numbers (spasticity), any integer (taken modulo 2^53).
+    """
 
     def __init__(self, params: pr.ReflexParams | str = "default", timestep: float | None = None,
                  task: Task | None = None, termination: np.ndarray | None = None,
-                 contact: str = "mujoco", cutoffs: co.Cutoffs = co.OFF) -> None:
+                 contact: str = "mujoco", cutoffs: co.Cutoffs = co.OFF,
+                 conditions: object = None, seed: int = 0) -> None:
         self.params = pr.load(params) if isinstance(params, str) else params
+        self.conditions = cn.resolve(conditions)
         if timestep is not None and not (1e-5 <= timestep <= 2e-3):
             raise ConfigError(f"timestep = {timestep} s is outside its allowed range "
                               "[1e-05, 0.002]")
@@ -97,12 +105,18 @@ class Simulation:
             self.model.geom_contype[spheres] = 0
             self.model.geom_conaffinity[spheres] = 0
         self.cp = contact_vector(contact, self.biped.body_weight)
+        self.g = -float(self.model.opt.gravity[2])  # |g| of the flat model [m/s^2]
+        gravity = self.conditions.gravity(self.g)
+        if gravity is not None:  # a slope: gravity rotated in the model's frame
+            self.model.opt.gravity[:] = gravity
         self.data = mujoco.MjData(self.model)
         self.task = task or Task()
         self.cutoffs = cutoffs
         self.kp = cutoffs.vector(self.task.target_speed)
         self.term = (kn.DEFAULT_TERMINATION if termination is None else termination).copy()
-        self.mus = default_muscle_params()
+        self.mus = self.conditions.apply_muscles(default_muscle_params())
+        self.seed = seed
+        self.kcond = self.conditions.kernel(self.biped.dt, seed)
         self.geometry = GEOMETRY.copy()
         self.l_mtu_ref = L_MTU_REF.copy()
         self.limits = LIMITS.copy()
@@ -115,8 +129,7 @@ class Simulation:
 
     def task_vector(self) -> np.ndarray:
         """The task as the kernel reads it, with this model's body mass."""
-        g = -float(self.model.opt.gravity[2])
-        return self.task.vector(body_mass=self.biped.body_mass, g=g)
+        return self.task.vector(body_mass=self.biped.body_mass, g=self.g)
 
     @property
     def grf_lag(self) -> int:
@@ -133,12 +146,16 @@ class Simulation:
                       clearance=self.biped.contact_radius if self.contact == "mujoco" else 0.0)
         self.mstate = initial_muscle_state(self.biped, self.data, self.mus, self.geometry,
                                            self.l_mtu_ref)
-        self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro, self.grf_lag)
+        self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro, self.grf_lag,
+                                                            self.conditions.delay_factor)
+        self.cst, self.hbuf = self.kcond.new_state()  # conditions: device, random draws
         self.cstate = np.zeros((4, 2))  # Geyer contact: (sticking, anchor x) per point
         self.kstate = co.new_state()    # early cut-offs
         self.obs = np.zeros(ob.SIZE)
         self.aux = np.zeros(kn.N_AUX)
         self.aux[kn.A_STIM:kn.A_STIM + 14] = 0.01  # pre-stimulation before the first step
+        self.aux[kn.A_SPAS:kn.A_SPAS + 14] = 1.0    # no random factor
+        self.aux[kn.A_PHASE:kn.A_PHASE + 2] = -1.0  # no gait phase yet
         self.moment = np.zeros((2, 7, 3))
         self.k = 0
 
@@ -183,7 +200,8 @@ class Simulation:
                 b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
                 self.gait, b.joint_inertia, self.limits, limit_cap, self.task_vector(),
                 self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
-                self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met)
+                self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met,
+                self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf)
             done += steps
             total = ret
             if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence

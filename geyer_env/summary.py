@@ -42,8 +42,12 @@ def heel_strikes(load_bw: np.ndarray, dt: float, body_weight: float,
     return out
 
 
-def summarize(result, body_weight: float) -> dict[str, Any]:
-    """Gait metrics of a :class:`geyer_env.simulation.Result` recorded with ``record=True``."""
+def summarize(result, body_weight: float, conditions=None) -> dict[str, Any]:
+    """Gait metrics of a :class:`geyer_env.simulation.Result` recorded with ``record=True``.
+
+    ``conditions`` (a :class:`geyer_env.conditions.ConditionSet`): adds ``conditions`` (each
+    one's name, source and resolved fields) and, with a device, ``device`` (its torque, power
+    and work; see :func:`device_summary`)."""
     dt = result.dt
     t = result.column("time")
     com_x = result.column("com_x_m")
@@ -90,6 +94,45 @@ def summarize(result, body_weight: float) -> dict[str, Any]:
         out[f"metabolic_power_{model}_W"] = power
         out[f"cost_of_transport_{model}_J_per_kg_m"] = (
             power / (mass * speed) if power is not None and speed > 0.05 else None)
+    if conditions:
+        out["conditions"] = conditions.records()
+        if conditions.exo is not None:
+            out["device"] = device_summary(result, conditions.exo, (k0, k1), n_strides)
+    return out
+
+
+def device_summary(result, exo: dict[str, Any], window: tuple[int, int],
+                   n_strides: int) -> dict[str, Any]:
+    """Torque, power and work of the joint device, per leg (``r``, ``l``) and both together.
+
+    Peak torque over the whole run; mean power [W] and positive, negative and net work [J]
+    over the steady window (step indices ``window``); net work per stride of the leg over the
+    ``n_strides`` strides of that window. Work is integrated every time step in the kernel.
+    """
+    t = result.column("time")
+    joint = exo["joint"]
+    k0, k1 = window
+    t0, t1 = k0 * result.dt, k1 * result.dt
+    span = max(t1 - t0, result.dt)
+    out: dict[str, Any] = {"joint": joint, "side": exo["side"],
+                           "declared_peak_torque_Nm": exo["peak_torque_Nm"],
+                           "steady_window_s": [round(t0, 6), round(t1, 6)]}
+    total = {"mean_power_W": 0.0, "positive_work_J": 0.0, "negative_work_J": 0.0,
+             "net_work_J": 0.0, "net_work_whole_run_J": 0.0}
+    for leg in ("r", "l"):
+        tau = result.column(f"tau_exo_{joint}_{leg}_Nm")
+        w = result.column(f"work_exo_{leg}_J")
+        wp = result.column(f"work_exo_positive_{leg}_J")
+        net = float(np.interp(t1, t, w) - np.interp(t0, t, w)) if len(t) else 0.0
+        pos = float(np.interp(t1, t, wp) - np.interp(t0, t, wp)) if len(t) else 0.0
+        d = {"peak_torque_Nm": float(np.max(np.abs(tau))) if len(tau) else 0.0,
+             "mean_power_W": net / span, "positive_work_J": pos, "negative_work_J": net - pos,
+             "net_work_J": net, "net_work_whole_run_J": float(w[-1]) if len(w) else 0.0,
+             "net_work_per_stride_J": net / n_strides if n_strides else None}
+        out[leg] = d
+        for k in total:
+            total[k] += d[k]
+    out["both"] = total
     return out
 
 

@@ -8,9 +8,17 @@ A space file is TOML with one table per reflex parameter (names of GH10 Table I,
     high = 2.17
     log = false          # optional, default false; true samples log-uniformly (needs low > 0)
 
-Parameters that are not listed keep the value of the starting set. The shipped
-``controllers/spaces/table1.toml`` (name ``table1``, the default) holds Table I's tolerance
-ranges with finite bounds for its infinite ones (the file says why).
+Parameters that are not listed keep the value of the starting set. A space may also name
+numeric fields of the study's conditions (``--condition``), e.g. the device's peak torque::
+
+    [space."exo.peak_torque_Nm"]
+    low = 0.0
+    high = 80.0
+
+(``TABLE.FIELD``, ``TABLE[i].FIELD`` or ``NAME:TABLE.FIELD``, see
+:meth:`geyer_env.conditions.ConditionSet.locate`); their starting value is the condition's.
+The shipped ``controllers/spaces/table1.toml`` (name ``table1``, the default) holds Table I's
+tolerance ranges with finite bounds for its infinite ones (the file says why).
 
 Every range must satisfy low < high and lie inside the parameter's allowed range; a malformed
 file, an unknown name or key, or a bad range raises :class:`~geyer_env.errors.ConfigError`
@@ -71,14 +79,17 @@ class Space:
         return cls({n: Range(float(v[0]), float(v[1]), bool(v[2])) for n, v in data.items()},
                    source=source)
 
-    def start_values(self, start: ReflexParams) -> dict[str, float]:
-        """The starting set's values of the space's parameters (the enqueued first trial)."""
-        return {n: float(start.reflex[n]) for n in self.ranges}
+    def start_values(self, start: ReflexParams, conditions: Any = None) -> dict[str, float]:
+        """The starting set's values of the space's parameters (the enqueued first trial);
+        condition fields take the value declared by ``conditions``."""
+        return {n: float(start.reflex[n]) if n in REFLEX else float(conditions.value(n))
+                for n in self.ranges}
 
-    def check_start(self, start: ReflexParams) -> None:
+    def check_start(self, start: ReflexParams, conditions: Any = None) -> None:
         """The starting set must lie inside the space (it is the first trial)."""
+        values = self.start_values(start, conditions)
         for n, r in self.ranges.items():
-            x = start.reflex[n]
+            x = values[n]
             if not r.contains(x):
                 raise ConfigError(
                     f"starting set '{start.name}': {n} = {x:g} lies outside the space range "
@@ -95,12 +106,13 @@ def shipped() -> list[str]:
     return sorted(p.stem for p in spaces_dir().glob("*.toml"))
 
 
-def load(name_or_path: str | Path = "table1") -> Space:
-    """Read and validate a space by shipped name (``table1``) or file path."""
+def load(name_or_path: str | Path = "table1", conditions: Any = None) -> Space:
+    """Read and validate a space by shipped name (``table1``) or file path; ``conditions``
+    (a ConditionSet) resolves the condition fields a space may name."""
     from geyer_env.tomlfiles import read
 
     data, path = read(name_or_path, spaces_dir(), "space")
-    return from_mapping(data, source=str(path))
+    return from_mapping(data, source=str(path), conditions=conditions)
 
 
 def _number(where: str, key: str, v: Any) -> float:
@@ -109,7 +121,7 @@ def _number(where: str, key: str, v: Any) -> float:
     return float(v)
 
 
-def from_mapping(data: dict[str, Any], source: str = "space") -> Space:
+def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = None) -> Space:
     """Validate a parsed space file (``{"space": {name: {low, high, log}}}``)."""
     extra = set(data) - {"space"}
     if extra:
@@ -120,14 +132,25 @@ def from_mapping(data: dict[str, Any], source: str = "space") -> Space:
         raise ConfigError(f"{source}: no [space.NAME] tables (e.g. [space.G_SOL] low = 0.97, "
                           "high = 2.17)")
     ranges: dict[str, Range] = {}
+    fields = {}
     for name in table:
-        if name not in REFLEX:
-            raise ConfigError(f"{source}: unknown reflex parameter '{name}'; known: "
-                              f"{', '.join(REFLEX_NAMES)}")
-    for name in REFLEX_NAMES:  # Table I order
-        if name not in table:
+        if name in REFLEX:
             continue
-        where = f"{source}: [space.{name}]"
+        if "." not in name:
+            raise ConfigError(f"{source}: unknown reflex parameter '{name}'; known: "
+                              f"{', '.join(REFLEX_NAMES)}, or a condition field such as "
+                              "exo.peak_torque_Nm")
+        if not conditions:
+            raise ConfigError(f"{source}: [space.\"{name}\"] names a condition field, but no "
+                              "--condition is given")
+        try:
+            fields[name] = conditions.spec(name)
+        except ConfigError as e:
+            raise ConfigError(f"{source}: {e}") from None
+    order = [n for n in REFLEX_NAMES if n in table] + list(fields)  # Table I, then conditions
+    for name in order:
+        where = f"{source}: [space.{name}]" if name in REFLEX else f'{source}: [space."{name}"]'
+
         entry = table[name]
         if not isinstance(entry, dict):
             raise ConfigError(f"{where} must be a table with low, high (and log)")
@@ -144,10 +167,16 @@ def from_mapping(data: dict[str, Any], source: str = "space") -> Space:
             raise ConfigError(f"{where}: log must be true or false, got {log!r}")
         if low >= high:
             raise ConfigError(f"{where}: low = {low:g} must be below high = {high:g}")
-        spec = REFLEX[name]
-        if low < spec.lo or high > spec.hi:
-            raise ConfigError(f"{where}: range [{low:g}, {high:g}] lies outside {name}'s allowed "
-                              f"range [{spec.lo:g}, {spec.hi:g}] ({spec.unit})")
+        if name in REFLEX:
+            spec = REFLEX[name]
+            if low < spec.lo or high > spec.hi:
+                raise ConfigError(f"{where}: range [{low:g}, {high:g}] lies outside {name}'s "
+                                  f"allowed range [{spec.lo:g}, {spec.hi:g}] ({spec.unit})")
+        else:
+            f = fields[name]
+            if (low <= f.lo if f.lo_open else low < f.lo) or high > f.hi:
+                raise ConfigError(f"{where}: range [{low:g}, {high:g}] lies outside {name}'s "
+                                  f"allowed range {f.range_text()}")
         if log and low <= 0:
             raise ConfigError(f"{where}: log = true needs low > 0, got {low:g}")
         ranges[name] = Range(low, high, log)

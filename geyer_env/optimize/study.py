@@ -43,6 +43,7 @@ import optuna
 from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
 from optuna.trial import FrozenTrial, TrialState
 
+from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env.controllers import params as pr
 from geyer_env.errors import ConfigError
@@ -77,6 +78,7 @@ class Config:
     quiet: bool = False
     cutoffs: bool = True
     effort: str = "force"
+    conditions: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- storage
@@ -300,16 +302,18 @@ class _Gate:
 
 
 def evaluate(params: pr.ReflexParams, task: Task, cutoffs: co.Cutoffs = co.OFF,
-             best_trace: list[float] | None = None) -> Any:
+             best_trace: list[float] | None = None, conditions: Any = None,
+             seed: int = 0) -> Any:
     """One episode of the walker; the trial's value is its ``episode_return``.
 
     With ``cutoffs`` the episode stops early when a rule of thesis 3.2.2 fires (the value is
     then the return so far); ``best_trace`` is the best trial's return at each second.
+    ``conditions`` apply to the model, their random numbers seeded by ``seed``.
     """
     from geyer_env.simulation import Simulation
 
-    return Simulation(params, task=task, cutoffs=cutoffs).run(task.duration,
-                                                              best_trace=best_trace)
+    return Simulation(params, task=task, cutoffs=cutoffs, conditions=conditions,
+                      seed=seed).run(task.duration, best_trace=best_trace)
 
 
 def best_trace(study: optuna.Study) -> list[float] | None:
@@ -322,9 +326,17 @@ def best_trace(study: optuna.Study) -> list[float] | None:
     return [float(x) for x in trace] if trace else None
 
 
+def split_values(values: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+    """A trial's values as (reflex parameters, condition fields)."""
+    reflex = {n: v for n, v in values.items() if n in pr.REFLEX}
+    return reflex, {n: v for n, v in values.items() if n not in pr.REFLEX}
+
+
 def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler_name: str,
-                   gate: _Gate | None = None, cutoffs: co.Cutoffs = co.OFF):
+                   gate: _Gate | None = None, cutoffs: co.Cutoffs = co.OFF,
+                   conditions: cn.ConditionSet | None = None, condition_seed: int = 0):
     token = worker_token()
+    conditions = conditions or cn.ConditionSet()
 
     def objective(trial: optuna.Trial) -> float:
         trial.set_user_attr("worker", token)
@@ -335,7 +347,9 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
         trial.set_user_attr("sampler", sampler_name)
         try:
             reference = best_trace(trial.study) if cutoffs.enabled else None
-            res = evaluate(start.with_values(**values), task, cutoffs, reference)
+            reflex, fields = split_values(values)
+            res = evaluate(start.with_values(**reflex), task, cutoffs, reference,
+                           conditions.with_values(fields), condition_seed)
             if not math.isfinite(res.episode_return):
                 raise FloatingPointError(f"episode return is {res.episode_return}")
         except Exception as e:
@@ -384,6 +398,8 @@ class WorkerSpec:
     task: tuple[float, float, float, float, str]
     x0: dict[str, float]
     cutoffs: dict[str, Any] = dataclasses.field(default_factory=lambda: co.OFF.to_dict())
+    conditions: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    condition_seed: int = 0
 
 
 def worker_main(spec: WorkerSpec, lock: Any) -> None:
@@ -398,13 +414,15 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
         space = spc.Space.from_attr(spec.space, source=spec.space_source)
         start = pr.from_mapping(spec.start, name=spec.start_name)
         task = Task(*spec.task)
+        conds = cn.from_records(spec.conditions)
         sampler = sm.make_sampler(spec.sampler, seed=spec.seed, worker_seed=spec.worker_seed,
                                   space=space.distributions(),
-                                  start=space.start_values(start), x0=spec.x0)
+                                  start=space.start_values(start, conds), x0=spec.x0)
         study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
         cut = co.Cutoffs(**spec.cutoffs)
         run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate,
-                                                      cut), spec.n_target, lock)
+                                                      cut, conds, spec.condition_seed),
+                   spec.n_target, lock)
     except Exception as e:  # noqa: BLE001 (report one line, exit non-zero)
         print(f"geyer-gait optimize: worker {os.getpid()}: error: {type(e).__name__}: {e}",
               file=sys.stderr)
@@ -438,13 +456,29 @@ def _check_config(cfg: Config) -> None:
         raise ConfigError(f"--heartbeat must be in 1..3600 s, got {cfg.heartbeat}")
 
 
+def _comparable(records: list[dict[str, Any]]) -> list[tuple[str, Any]]:
+    """Conditions as a study compares them: names and resolved fields (not where they were
+    read from), through JSON like the stored attribute."""
+    import json
+
+    return [(r["name"], json.loads(json.dumps(r["fields"]))) for r in records]
+
+
 def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
-                  space: spc.Space, cutoffs: co.Cutoffs | None = None) -> None:
-    """A study keeps its task, cut-offs and starting set; its space may change, but not a log
-    flag."""
+                  space: spc.Space, cutoffs: co.Cutoffs | None = None,
+                  conditions: cn.ConditionSet | None = None) -> None:
+    """A study keeps its task, cut-offs, conditions and starting set; its space may change,
+    but not a log flag."""
     from geyer_env import MODEL_VERSION
 
     a = study.user_attrs
+    if conditions is not None and \
+            _comparable(a.get("conditions", [])) != _comparable(conditions.records()):
+        was = ", ".join(r["name"] for r in a.get("conditions", [])) or "none"
+        now = ", ".join(conditions.names) or "none"
+        raise ConfigError(f"study '{study.study_name}' was created with conditions [{was}]; "
+                          f"got [{now}] (or the same names with other fields): its trial values "
+                          "would not be comparable")
     if cutoffs is not None and a.get("cutoffs", co.OFF.to_dict()) != cutoffs.to_dict():
         was = "on" if a.get("cutoffs", {}).get("enabled") else "off"
         raise ConfigError(f"study '{study.study_name}' was run with early cut-offs {was}; "
@@ -472,7 +506,7 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
 
 
 def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexParams,
-            task: Task, space: spc.Space) -> optuna.Study:
+            task: Task, space: spc.Space, conditions: cn.ConditionSet) -> optuna.Study:
     from geyer_env import MODEL_VERSION
 
     study = optuna.create_study(study_name=study_name, storage=storage, direction="maximize")
@@ -483,6 +517,8 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
         "start_reflex": start.reflex, "start_options": start.options,
         "seed": cfg.seed, "model_version": MODEL_VERSION, "versions": package_versions(),
         "cutoffs": _cutoffs(cfg).to_dict(),
+        # every trial walks with these conditions, their random numbers from this seed
+        "conditions": conditions.records(), "condition_seed": cfg.seed,
         "created": _dt.datetime.now().isoformat(timespec="seconds"),
         "space_history": [],
     }
@@ -531,7 +567,8 @@ class _Bar:
 
 
 def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
-               start: pr.ReflexParams, task: Task, round_no: int, bar: _Bar) -> list[str]:
+               start: pr.ReflexParams, task: Task, round_no: int, bar: _Bar,
+               conditions: cn.ConditionSet) -> list[str]:
     """Start the workers and supervise them until they all exit; returns their errors."""
     import multiprocessing as mp
 
@@ -545,9 +582,10 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                 start_name=start.name,
                 task=(task.target_speed, task.duration, task.w_speed, task.w_effort,
                       task.effort),
-                cutoffs=_cutoffs(cfg).to_dict())
+                cutoffs=_cutoffs(cfg).to_dict(), conditions=conditions.records(),
+                condition_seed=int(study.user_attrs.get("condition_seed", cfg.seed)))
     c = counts(study)
-    x0 = space.start_values(start)
+    x0 = space.start_values(start, conditions)
     if c["best_number"] is not None:  # CMA-ES starts from the best trial so far
         x0.update({n: v for n, v in study.trials[c["best_number"]].params.items() if n in x0})
     base["x0"] = x0
@@ -597,7 +635,8 @@ def optimize(cfg: Config) -> dict[str, Any]:
     _check_config(cfg)
     task = _task(cfg)
     start = pr.load(cfg.params)
-    space = spc.load(cfg.space)
+    conditions = cn.resolve(list(cfg.conditions))
+    space = spc.load(cfg.space, conditions)
     if cfg.export:
         export_path = Path(cfg.export)
         if export_path.is_dir():
@@ -605,7 +644,7 @@ def optimize(cfg: Config) -> dict[str, Any]:
     url = storage_url(cfg.study, cfg.storage)
     db = sqlite_file(url)
     if db is not None and not db.is_file():
-        space.check_start(start)  # a new study: its first trial is the starting set
+        space.check_start(start, conditions)  # a new study: its first trial is the start
         if cfg.storage is None:
             db.parent.mkdir(parents=True, exist_ok=True)
         elif not db.parent.is_dir():
@@ -613,14 +652,15 @@ def optimize(cfg: Config) -> dict[str, Any]:
     storage = open_storage(url, cfg.heartbeat)
     try:
         study = optuna.load_study(study_name=cfg.study, storage=storage)
-        _check_resume(study, start, task, space, _cutoffs(cfg))
+        _check_resume(study, start, task, space, _cutoffs(cfg), conditions)
     except KeyError:
-        space.check_start(start)
-        study = _create(cfg.study, storage, cfg, start, task, space)
+        space.check_start(start, conditions)
+        study = _create(cfg.study, storage, cfg, start, task, space, conditions)
     n_before = len(study.get_trials(deepcopy=False))
     _record_run(study, cfg, space, n_before)
     if not study.user_attrs.get("start_enqueued"):
-        study.enqueue_trial(space.start_values(start), user_attrs={"role": "start"})
+        study.enqueue_trial(space.start_values(start, conditions),
+                            user_attrs={"role": "start"})
         study.set_user_attr("start_enqueued", True)
 
     grace = 3 * cfg.heartbeat
@@ -634,7 +674,8 @@ def optimize(cfg: Config) -> dict[str, Any]:
             bar.update(c)
             if c["counted"] < cfg.trials:
                 before = c["complete"] + c["fail"]
-                errors = _run_round(cfg, url, study, space, start, task, rounds, bar)
+                errors = _run_round(cfg, url, study, space, start, task, rounds, bar,
+                                    conditions)
                 rounds += 1
                 c = counts(study)
                 if errors and c["complete"] + c["fail"] == before:
@@ -651,6 +692,9 @@ def optimize(cfg: Config) -> dict[str, Any]:
     out = {"study": cfg.study, "storage": _redact(url), **c}
     if cfg.export:
         out["export"] = str(export_best(study, cfg.export, start))
+        extra = export_best_conditions(study, cfg.export)
+        if extra:
+            out["export_conditions"] = [str(p) for p in extra]
     return out
 
 
@@ -669,7 +713,7 @@ def best_params(study: optuna.Study, start: pr.ReflexParams | None = None) \
     if start is None:
         start = pr.from_mapping({"reflex": a["start_reflex"], "options": a["start_options"]},
                                 name=a.get("params", "start"))
-    return start.with_values(**best.params), best
+    return start.with_values(**split_values(best.params)[0]), best
 
 
 def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | None = None) \
@@ -687,3 +731,36 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
     path.write_text(params.to_toml(header))
     pr.load(path)  # it must read back
     return path
+
+
+def best_conditions(study: optuna.Study) -> tuple[cn.ConditionSet, FrozenTrial | None]:
+    """The study's conditions with the best trial's values of any condition fields it
+    sampled (the conditions as stored when the study has no complete trial)."""
+    conds = cn.from_records(study.user_attrs.get("conditions", []))
+    done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+            if t.value is not None]
+    if not done:
+        return conds, None
+    best = max(done, key=lambda t: (t.value, -t.number))
+    return conds.with_values(split_values(best.params)[1]), best
+
+
+def export_best_conditions(study: optuna.Study, path: str | Path) -> list[Path]:
+    """Beside the exported parameter file FILE.toml, write FILE-<condition>.toml for each
+    condition whose fields the study optimised, with the best trial's values."""
+    conds, best = best_conditions(study)
+    if best is None or not split_values(best.params)[1]:
+        return []
+    stored = {r["name"]: r for r in study.user_attrs.get("conditions", [])}
+    path = Path(path)
+    out = []
+    for c in conds.conditions:
+        if _comparable([c.record()]) == _comparable([stored[c.name]]):
+            continue  # not optimised
+        p = path.with_name(f"{path.stem}-{c.name}.toml")
+        p.write_text(f"# condition '{c.name}' with the best values of study "
+                     f"'{study.study_name}' (trial {best.number}, fitness {best.value:.6f})\n"
+                     + c.to_toml())
+        cn.load(p)  # it must read back
+        out.append(p)
+    return out
