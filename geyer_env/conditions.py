@@ -56,7 +56,6 @@ hip extension) and recorded with the device power tau x dphi and its work.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -414,19 +413,9 @@ def from_mapping(data: dict[str, Any], name: str = "condition", source: str = ""
 
 def load(name_or_path: str | Path) -> Condition:
     """A shipped condition by name (``aged``) or a TOML file by path."""
-    text = str(name_or_path)
-    path = conditions_dir() / f"{text}.toml"
-    if not path.is_file():
-        path = Path(text)
-        if not path.is_file():
-            raise ConfigError(f"condition '{text}' not found: not a shipped condition "
-                              f"({', '.join(shipped())}) and no such file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: malformed TOML: {e}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read: {e}") from None
+    from geyer_env.tomlfiles import read
+
+    data, path = read(name_or_path, conditions_dir(), "condition")
     return from_mapping(data, name=path.stem, source=str(path))
 
 
