@@ -457,6 +457,10 @@ def test_optimize_with_a_condition_and_a_device_field_in_the_space(tmp_path, mon
     exported = (tmp_path / "best-exo-ankle.toml")
     assert exported.is_file() and cn.load(exported).fields["exo"]["peak_torque_Nm"] in {
         t.params["exo.peak_torque_Nm"] for t in trials}
+    # the report shows the device field beside the reflex parameters
+    assert main(["study-report", "exo"]) == 0
+    header = (tmp_path / "runs" / "studies" / "exo" / "trials.csv").read_text().splitlines()[0]
+    assert header.endswith(",G_SOL,exo.peak_torque_Nm")
     # resuming with other conditions is refused
     capsys.readouterr()
     other = [x for x in args if x not in ("--export", "best.toml")] + ["--condition", "aged"]

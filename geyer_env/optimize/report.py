@@ -43,12 +43,30 @@ def fail_reason(t: FrozenTrial, retried: set[int], retry_of: dict[int, int]) -> 
     return "unknown"
 
 
+def _names(space: Any, trials: list[Any]) -> list[str]:
+    """Parameters to show: the space's (or, without one, the trials'), reflex parameters in
+    Table I order, then condition fields (e.g. exo.peak_torque_Nm) in the order met."""
+    have = list(space) or [n for t in trials for n in t.params]
+    extra = list(dict.fromkeys(n for n in have if n not in REFLEX))
+    return [n for n in REFLEX_NAMES if n in have] + extra
+
+
+def _unit(name: str) -> str:
+    if name in REFLEX:
+        return REFLEX[name].unit
+    from geyer_env.conditions import TABLES
+
+    table, _, key = name.split(":")[-1].partition(".")
+    specs = TABLES.get(table.split("[")[0], ({},))[0]
+    return specs[key].unit if key in specs else "?"
+
+
 def trial_rows(study: optuna.Study) -> tuple[list[str], list[dict[str, Any]]]:
     trials = study.get_trials(deepcopy=False)
     retried = retried_numbers(trials)
     retry_of = {t.number: t.system_attrs["retry_history"][-1] for t in trials
                 if t.system_attrs.get("retry_history")}
-    names = [n for n in REFLEX_NAMES if any(n in t.params for t in trials)]
+    names = _names([], trials)
     rows = []
     for t in trials:
         dur = (t.datetime_complete - t.datetime_start).total_seconds() \
@@ -128,10 +146,12 @@ def plot_parameters(study: optuna.Study, path: Path) -> None:
     a = study.user_attrs
     space = a.get("space", {})
     history = a.get("space_history", [])
-    start = a.get("start_reflex", {})
+    start = dict(a.get("start_reflex", {}))
     done = _complete(study)
-    names = [n for n in REFLEX_NAMES if n in space] or \
-        [n for n in REFLEX_NAMES if any(n in t.params for t in done)]
+    for t in done:  # condition fields start at the starting trial's values
+        if t.user_attrs.get("role") == "start":
+            start.update({n: v for n, v in t.params.items() if n not in REFLEX})
+    names = _names(space, done)
     ncol = min(4, max(1, len(names)))
     nrow = max(1, math.ceil(len(names) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.4 * ncol + 1.0, 2.5 * nrow + 0.6),
@@ -163,7 +183,7 @@ def plot_parameters(study: optuna.Study, path: Path) -> None:
             ax.axvline(start[n], color="tab:red", ls="--", lw=1)
         if best is not None:
             ax.axvline(best.params.get(n, start.get(n, math.nan)), color="tab:green", lw=1.5)
-        ax.set_title(f"{n} [{REFLEX[n].unit}]", fontsize=9)
+        ax.set_title(f"{n} [{_unit(n)}]", fontsize=9)
         ax.tick_params(labelsize=7)
         if k % ncol == 0:
             ax.set_ylabel("fitness", fontsize=8)
