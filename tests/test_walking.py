@@ -127,3 +127,13 @@ def test_young_1_3_walks_60s_at_1_3() -> None:
     s = summarize(res, sim.biped.body_weight)
     assert not s["fell"] and s["time_alive_s"] == pytest.approx(60.0)
     assert s["mean_speed_m_s"] == pytest.approx(1.3, abs=0.05)
+
+
+@pytest.mark.parametrize("name, speed", [("aged-1.0", 1.0), ("aged-1.3", 1.3)])
+def test_aged_sets_walk_at_their_speed_under_the_aged_condition(name: str, speed: float) -> None:
+    """experiments/aged_sets.md: re-adapted reflexes walk with the aged muscles."""
+    sim = Simulation(name, conditions=["aged"])
+    res = sim.run(15.0, record=True, record_every=20)
+    s = summarize(res, sim.biped.body_weight)
+    assert not s["fell"] and s["steady_state"]
+    assert s["mean_speed_m_s"] == pytest.approx(speed, abs=0.05)
