@@ -1,0 +1,237 @@
+"""The aged-versus-young study: young-1.3 against aged-1.0 and aged-1.3 (thesis chapter 4).
+
+    python experiments/aged_vs_young.py [--duration 60] [--out runs/aged_vs_young] [--short]
+
+Simulates the three models with ``geyer-gait simulate`` (500 Hz recording) into OUT/<name>/,
+runs ``geyer-gait analyze`` on each and ``geyer-gait compare young aged-X --json`` for both aged
+models, then prints and writes (markdown and CSV) the spatio-temporal table (thesis Table 4.1)
+and the 23-trend table with the confirmed counts. ``--short`` walks 10 s without figures (CI).
+``experiments/aged_vs_young.ipynb`` imports ``run_study`` from here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+# (run name, parameter set, conditions)
+MODELS = [("young", "young-1.3", []),
+          ("aged-1.0", "aged-1.0", ["aged"]),
+          ("aged-1.3", "aged-1.3", ["aged"])]
+AGED = ("aged-1.0", "aged-1.3")
+SHORT_DURATION = 10.0  # s: 8 s leaves too few strides after the first 3 for a mean cycle
+RECORD_HZ = 500
+
+# thesis Table 4.1 (its "step frequency" and "step length" are per stride: 0.92 strides/s)
+THESIS_TABLE_4_1 = {"young": {"speed_m_s": 1.3, "stride_frequency_hz": 0.92,
+                              "stride_length_m": 1.42},
+                    "aged-1.0": {"speed_m_s": 1.0, "stride_frequency_hz": 0.77,
+                                 "stride_length_m": 1.30},
+                    "aged-1.3": {"speed_m_s": 1.3, "stride_frequency_hz": 0.89,
+                                 "stride_length_m": 1.46}}
+
+# (key in metrics.json, label, format)
+SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
+                  ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
+                  ("stride_time_s", "stride time [s]", ".3f"),
+                  ("step_length_m", "step length [m]", ".3f"),
+                  ("stride_length_m", "stride length [m]", ".3f"),
+                  ("stance_pct", "stance [% cycle]", ".1f"),
+                  ("swing_pct", "swing [% cycle]", ".1f"),
+                  ("double_support_pct", "double support [% cycle]", ".1f"),
+                  ("n_cycles", "cycles analysed", "d")]
+
+BAR = 18  # the issue's bar: confirmed trends out of 23 for each aged model
+
+
+def _env() -> dict:
+    path = os.environ.get("PYTHONPATH")
+    return dict(os.environ, PYTHONPATH=str(REPO) + (os.pathsep + path if path else ""),
+                MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+
+
+def _run(cmd: list[str], cwd: Path) -> str:
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=_env())
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()}")
+    return r.stdout
+
+
+def simulate_cmd(name: str, params: str, conditions: list[str], duration: float) -> list[str]:
+    cmd = ["geyer-gait", "simulate", "--params", params]
+    for c in conditions:
+        cmd += ["--condition", c]
+    return cmd + ["--duration", f"{duration:g}", "--record-hz", str(RECORD_HZ), "--out", name,
+                  "--quiet"]
+
+
+def commands(duration: float, figures: bool = True) -> list[str]:
+    """The study as shell commands, run inside OUT."""
+    nf = [] if figures else ["--no-figures"]
+    out = [" ".join(simulate_cmd(n, p, c, duration)) for n, p, c in MODELS]
+    out += [" ".join(["geyer-gait", "analyze", n, *nf]) for n, _, _ in MODELS]
+    out += [" ".join(["geyer-gait", "compare", "young", n, "--json", *nf]) for n in AGED]
+    return out
+
+
+def _reusable(run_dir: Path, duration: float) -> bool:
+    try:
+        s = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return ((run_dir / "timeseries.csv").is_file() and not s.get("fell")
+            and abs(s.get("time_alive_s", -1.0) - duration) < 0.01)
+
+
+def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
+              short: bool = False, reuse: bool = False, verbose: bool = True) -> dict:
+    """Simulate, analyse and compare; writes the tables into ``out``; returns the results."""
+    if short:
+        duration = min(duration, SHORT_DURATION)
+    figures = not short
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    py = [sys.executable, "-m"]
+    summaries, metrics = {}, {}
+    for name, params, conds in MODELS:
+        run_dir = out / name
+        if not (reuse and _reusable(run_dir, duration)):
+            cmd = simulate_cmd(name, params, conds, duration)
+            line = _run(py + ["geyer_env.cli"] + cmd[1:], out)
+            if verbose:
+                print(line.strip().splitlines()[-1] if line.strip() else name)
+        summaries[name] = json.loads((run_dir / "summary.json").read_text())
+        if summaries[name].get("fell"):
+            raise RuntimeError(f"{name} fell at {summaries[name].get('time_alive_s')} s")
+        _run(py + ["geyer_env.analysis.cli", "analyze", name]
+             + ([] if figures else ["--no-figures"]), out)
+        metrics[name] = json.loads((run_dir / "metrics.json").read_text())
+    compares = {}
+    for name in AGED:
+        text = _run(py + ["geyer_env.analysis.cli", "compare", "young", name, "--json"]
+                    + ([] if figures else ["--no-figures"]), out)
+        compares[name] = json.loads(text)
+    res = {"duration_s": duration, "short": short, "out": str(out),
+           "commands": commands(duration, figures),
+           "spatiotemporal": {n: {k: metrics[n].get(k) for k, _, _ in SPATIOTEMPORAL}
+                              for n, _, _ in MODELS},
+           "thesis_table_4_1": THESIS_TABLE_4_1,
+           "trends": trend_rows(compares),
+           "confirmed": {n: compares[n]["confirmed"] for n in AGED},
+           "total": {n: compares[n]["total"] for n in AGED},
+           "bar": BAR,
+           "trend_source": compares[AGED[0]]["trend_source"]}
+    res["figures"] = {
+        "analyze": {n: sorted(str(p.relative_to(out)) for p in (out / n / "figures").glob("*.png"))
+                    for n, _, _ in MODELS},
+        "compare": {n: sorted(str(p.relative_to(out))
+                              for p in (out / n / "compare_young").glob("*.png")) for n in AGED}}
+    write_tables(res, out)
+    if verbose:
+        print(spatiotemporal_markdown(res))
+        print()
+        print(trends_markdown(res))
+    return res
+
+
+def trend_rows(compares: dict) -> list[dict]:
+    """One row per metric: expected direction, its source, young, each aged value, confirmed."""
+    first = compares[AGED[0]]["trends"]
+    rows = []
+    for i, t in enumerate(first):
+        row = {"metric": t["metric"], "unit": t["unit"], "expected": t["expected"],
+               "wording": t["expected_wording"],
+               "source": "literature" if "literature" in t["direction_source"] else "thesis",
+               "doubtful": t["doubtful"], "young": t["a"]}
+        for n in AGED:
+            tn = compares[n]["trends"][i]
+            assert tn["metric"] == t["metric"]
+            row[n] = tn["b"]
+            row[f"{n}_confirmed"] = tn["confirmed"]
+        rows.append(row)
+    return rows
+
+
+def _fmt(x, f: str) -> str:
+    if x is None:
+        return "–"
+    return format(x, f)
+
+
+def spatiotemporal_markdown(res: dict) -> str:
+    names = [n for n, _, _ in MODELS]
+    lines = ["| quantity | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    st = res["spatiotemporal"]
+    for k, label, f in SPATIOTEMPORAL:
+        lines.append(f"| {label} | " + " | ".join(_fmt(st[n][k], f) for n in names) + " |")
+    th = res["thesis_table_4_1"]
+    lines.append("| thesis Table 4.1: speed [m/s] | "
+                 + " | ".join(f"{th[n]['speed_m_s']:.1f}" for n in names) + " |")
+    lines.append("| thesis: stride frequency [1/s] (cadence [steps/min]) | "
+                 + " | ".join(f"{th[n]['stride_frequency_hz']:.2f} "
+                              f"({th[n]['stride_frequency_hz'] * 120:.0f})" for n in names) + " |")
+    lines.append("| thesis: stride length [m] | "
+                 + " | ".join(f"{th[n]['stride_length_m']:.2f}" for n in names) + " |")
+    return "\n".join(lines)
+
+
+def trends_markdown(res: dict) -> str:
+    lines = ["| metric | expected (aged vs young) | source | young | aged-1.0 | ok | aged-1.3 "
+             "| ok |", "|---|---|---|---|---|---|---|---|"]
+    for r in res["trends"]:
+        src = r["source"] + (", doubtful" if r["doubtful"] else "")
+        lines.append(f"| {r['metric']} [{r['unit']}] | {r['expected']} | {src} | "
+                     f"{r['young']:.3f} | {r['aged-1.0']:.3f} | "
+                     f"{'yes' if r['aged-1.0_confirmed'] else 'no'} | {r['aged-1.3']:.3f} | "
+                     f"{'yes' if r['aged-1.3_confirmed'] else 'no'} |")
+    c, t = res["confirmed"], res["total"]
+    lines.append("")
+    lines.append(f"Confirmed: aged-1.0 {c['aged-1.0']}/{t['aged-1.0']}, aged-1.3 "
+                 f"{c['aged-1.3']}/{t['aged-1.3']} (bar: >= {res['bar']}/23; thesis 14/23 and "
+                 "12/23, re-analysis of its code 7/23 and 5/23).")
+    return "\n".join(lines)
+
+
+def write_tables(res: dict, out: Path) -> None:
+    names = [n for n, _, _ in MODELS]
+    with (out / "spatiotemporal.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["quantity", *names])
+        for k, _, _ in SPATIOTEMPORAL:
+            w.writerow([k, *(res["spatiotemporal"][n][k] for n in names)])
+    with (out / "trends.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        keys = ["metric", "unit", "expected", "source", "doubtful", "wording", "young",
+                "aged-1.0", "aged-1.0_confirmed", "aged-1.3", "aged-1.3_confirmed"]
+        w.writerow(keys)
+        for r in res["trends"]:
+            w.writerow([r[k] for k in keys])
+    (out / "spatiotemporal.md").write_text(spatiotemporal_markdown(res) + "\n")
+    (out / "trends.md").write_text(trends_markdown(res) + "\n")
+    (out / "study.json").write_text(json.dumps(res, indent=2) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration", type=float, default=60.0, help="walk duration [s] (default 60)")
+    p.add_argument("--out", default="runs/aged_vs_young", help="output folder")
+    p.add_argument("--short", action="store_true",
+                   help=f"{SHORT_DURATION:g} s walks, no figures (CI)")
+    p.add_argument("--reuse", action="store_true",
+                   help="keep runs already in OUT that walked the same duration")
+    a = p.parse_args(argv)
+    if a.duration <= 0:
+        p.error("--duration must be > 0")
+    run_study(a.duration, a.out, short=a.short, reuse=a.reuse)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""The aged-versus-young study: the notebook and the script in short mode (10 s walks)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+EXP = REPO / "experiments"
+
+
+def test_study_notebook_short(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    monkeypatch.setenv("GEYER_STUDY_SHORT", "1")
+    monkeypatch.setenv("GEYER_STUDY_OUT", str(tmp_path / "nb"))
+    monkeypatch.setenv("GEYER_STUDY_REUSE", "0")
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
+        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    nb = nbformat.read(EXP / "aged_vs_young.ipynb", as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.outputs = []
+    nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
+                            resources={"metadata": {"path": str(EXP)}}).execute()
+    text = "".join(o.get("text", "") + json.dumps(o.get("data", {}))
+                   for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    assert not any(o.get("output_type") == "error"
+                   for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    assert "short mode: True" in text
+    assert "hip_heel_strike_angle" in text and "ankle_power_absorption_peak" in text
+    assert "Confirmed: aged-1.0" in text and "/23 confirmed" in text
+    assert (tmp_path / "nb" / "trends.csv").is_file()
+    assert not (tmp_path / "nb" / "young" / "figures").exists()  # short mode: no figures
+
+
+def test_study_script_short(tmp_path: Path) -> None:
+    out = tmp_path / "s"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, str(EXP / "aged_vs_young.py"), "--short", "--out",
+                        str(out)], capture_output=True, text=True, cwd=tmp_path, env=env,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "study.json").read_text())
+    assert res["short"] and res["duration_s"] == 10.0
+    for name in ("young", "aged-1.0", "aged-1.3"):
+        st = res["spatiotemporal"][name]
+        assert st["n_cycles"] >= 4 and st["cadence_steps_per_min"] > 60
+    assert abs(res["spatiotemporal"]["aged-1.0"]["speed_m_s"] - 1.0) < 0.05
+    with (out / "trends.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 23
+    for name in ("aged-1.0", "aged-1.3"):
+        n = sum(row[f"{name}_confirmed"] == "True" for row in rows)
+        assert n == res["confirmed"][name] and res["total"][name] == 23
+    assert "| speed [m/s] |" in (out / "spatiotemporal.md").read_text()
+    assert (out / "spatiotemporal.csv").is_file()
+    assert "Confirmed: aged-1.0" in r.stdout and "| cadence [steps/min] |" in r.stdout
