@@ -379,6 +379,14 @@ def _wait_running_trial(db: Path, name: str, timeout: float = 180.0):
     raise AssertionError("no RUNNING trial seen")
 
 
+def _walking_trials(tmp_path: Path) -> list[str]:
+    """Flags that make every trial a full 20-s walk: a narrow space around Table I, no
+    cut-offs (random points of the wide space mostly fall within milliseconds of wall time)."""
+    space = tmp_path / "narrow.toml"
+    space.write_text("[space.G_SOL]\nlow = 1.19\nhigh = 1.21\n")
+    return ["--space", str(space), "--no-cutoffs", "--duration", "20"]
+
+
 def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=str(REPO))
     return subprocess.Popen([sys.executable, "-m", "geyer_env.cli", *args], cwd=cwd, env=env,
@@ -386,9 +394,9 @@ def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
 
 
 def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_path):
-    # --no-cutoffs and 20 s walks (~0.5 s each): there is a RUNNING trial to see and kill
-    args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1", "--no-cutoffs",
-                         "--duration", "20")
+    # every trial walks 20 s (~0.5 s wall): there is always a RUNNING trial to see and kill
+    args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1",
+                         *_walking_trials(tmp_path))
     p = _popen(args, tmp_path)
     number, pid = _wait_running_trial(tmp_path / "runs" / "studies" / "k.db", "k")
     os.kill(pid, signal.SIGKILL)  # the first trial of a fresh worker lasts > 0.3 s
@@ -413,8 +421,8 @@ def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_
 
 
 def test_sigkill_of_the_whole_command_then_rerun_completes_through_the_heartbeat(tmp_path):
-    args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1", "--no-cutoffs",
-                         "--duration", "20")
+    args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1",
+                         *_walking_trials(tmp_path))
     p = _popen(args, tmp_path, start_new_session=True)
     number, _ = _wait_running_trial(tmp_path / "runs" / "studies" / "h.db", "h")
     os.killpg(p.pid, signal.SIGKILL)  # parent and workers: nobody is left to clean up
