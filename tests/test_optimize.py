@@ -415,8 +415,8 @@ def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_
         killed.user_attrs["worker"]
     # the same point again (a kill during the suggests leaves only some values stored)
     assert retry[0].params.items() >= killed.params.items()
-    if killed.user_attrs.get("role") == "start":
-        assert retry[0].params == {n: pr.load("default").reflex[n] for n in pr.REFLEX_NAMES}
+    if killed.user_attrs.get("role") == "start":  # the narrow space has G_SOL only
+        assert retry[0].params == {"G_SOL": pr.load("default").reflex["G_SOL"]}
     assert sum(t.state == TrialState.COMPLETE for t in study.trials) == 6
 
 
