@@ -365,18 +365,19 @@ def _csv(study, path):
 def _wait_running_trial(db: Path, name: str, timeout: float = 180.0):
     """Poll the storage until a trial is RUNNING in a worker; (trial number, worker pid)."""
     t0 = time.monotonic()
+    storage, last_error = None, None
     while time.monotonic() - t0 < timeout:
         if db.is_file():
             try:
-                study = optuna.load_study(study_name=name,
-                                          storage=optuna.storages.RDBStorage(f"sqlite:///{db}"))
+                storage = storage or optuna.storages.RDBStorage(f"sqlite:///{db}")
+                study = optuna.load_study(study_name=name, storage=storage)
                 for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
                     if "worker" in t.user_attrs:
                         return t.number, int(t.user_attrs["worker"].rsplit(":", 1)[1])
-            except (KeyError, Exception):  # noqa: B014 (study not created yet)
-                pass
+            except (KeyError, Exception) as e:  # noqa: B014 (study not created yet)
+                last_error = e
         time.sleep(0.01)
-    raise AssertionError("no RUNNING trial seen")
+    raise AssertionError(f"no RUNNING trial seen (last error: {last_error!r})")
 
 
 def _walking_trials(tmp_path: Path) -> list[str]:
@@ -393,6 +394,7 @@ def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.slow  # timing-sensitive on a loaded 2-core CI machine; the whole-command kill below
 def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_path):
     # every trial walks 20 s (~0.5 s wall): there is always a RUNNING trial to see and kill
     args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1",
