@@ -136,10 +136,10 @@ def device_summary(result, exo: dict[str, Any], window: tuple[int, int],
     return out
 
 
-def package_versions() -> dict[str, str]:
-    """Versions of the packages that determine the numbers."""
+def package_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
+    """Versions of the packages that determine the numbers (plus ``extra`` distributions)."""
     out = {"python": platform.python_version()}
-    for name in ("geyer-env", "mujoco", "numpy", "numba", "gymnasium"):
+    for name in ("geyer-env", "mujoco", "numpy", "numba", "gymnasium", *extra):
         try:
             out[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
-import importlib.metadata
 import math
 import os
 import re
@@ -270,15 +269,10 @@ def sweep_orphans(study: optuna.Study, grace: float, dead_workers: set[str] = fr
 
 
 def package_versions() -> dict[str, str]:
+    """Versions stored with a study: the simulation's and the optimiser's packages."""
     from geyer_env.summary import package_versions as base
 
-    out = base()
-    for name in ("optuna", "scikit-optimize", "scikit-learn", "cmaes", "sqlalchemy"):
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
+    return base(extra=("optuna", "scikit-optimize", "scikit-learn", "cmaes", "sqlalchemy"))
 
 
 def worker_token() -> str:
