@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+from geyer_env.cliargs import positive  # noqa: E402 (after MUJOCO_GL)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -20,19 +21,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _positive(name: str):
-    def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(x) or x <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
-        return x
-
-    return parse
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="geyer-gait", description="Geyer & Herr (2010) neuromuscular walker.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -40,15 +28,15 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="walk from the GH10 initial state and write the results")
     s.add_argument("--params", default="default",
                    help="shipped parameter set name (gh2010, default, ...) or a TOML file")
-    s.add_argument("--duration", type=_positive("--duration"), default=10.0,
+    s.add_argument("--duration", type=positive("--duration"), default=10.0,
                    help="simulated seconds (default 10)")
     s.add_argument("--out", default=None, help="output folder (default runs/<params>)")
     s.add_argument("--video", action="store_true", help="also write walk.mp4")
-    s.add_argument("--record-hz", type=_positive("--record-hz"), default=200.0,
+    s.add_argument("--record-hz", type=positive("--record-hz"), default=200.0,
                    help="sampling rate of timeseries.csv (default 200 Hz; <= 1/timestep)")
-    s.add_argument("--timestep", type=_positive("--timestep"), default=None,
+    s.add_argument("--timestep", type=positive("--timestep"), default=None,
                    help="physics time step in s (default: the model's, 0.0005)")
-    s.add_argument("--target-speed", type=_positive("--target-speed"), default=1.3,
+    s.add_argument("--target-speed", type=positive("--target-speed"), default=1.3,
                    help="target speed of the fitness [m/s] (default 1.3)")
     s.add_argument("--seed", type=int, default=0,
                    help="seed of the conditions' random numbers (spasticity), stored with the "
@@ -65,10 +53,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="time a bare mj_step against the full step")
     b.add_argument("--json", action="store_true", help="print one JSON line")
-    b.add_argument("--duration", type=_positive("--duration"), default=5.0,
+    b.add_argument("--duration", type=positive("--duration"), default=5.0,
                    help="simulated seconds per timing (default 5)")
     b.add_argument("--repeats", type=int, default=5, help="timings per path (median, default 5)")
-    b.add_argument("--timestep", type=_positive("--timestep"), default=None,
+    b.add_argument("--timestep", type=positive("--timestep"), default=None,
                    help="physics time step in s (default: the model's)")
     b.add_argument("--params", default="default", help="parameter set to walk with")
     b.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
@@ -87,9 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--trials", type=int, required=True,
                    help="total number of trials the study should reach")
     o.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
-    o.add_argument("--target-speed", type=_positive("--target-speed"), required=True,
+    o.add_argument("--target-speed", type=positive("--target-speed"), required=True,
                    help="target speed of the fitness [m/s]")
-    o.add_argument("--duration", type=_positive("--duration"), default=10.0,
+    o.add_argument("--duration", type=positive("--duration"), default=10.0,
                    help="simulated seconds per trial (default 10)")
     o.add_argument("--params", default="default", help="starting set: name or TOML file")
     o.add_argument("--space", default="table1", help="parameter space: name or TOML file "

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
+
+from geyer_env.cliargs import positive
 
 COMMANDS = ("analyze", "compare", "render")
 
@@ -26,16 +27,6 @@ def _skip(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"--skip-strides must be >= 0, got {n}")
     return n
-
-
-def _fps(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--fps must be a number, got {text!r}") from None
-    if not math.isfinite(x) or x <= 0:
-        raise argparse.ArgumentTypeError(f"--fps must be > 0, got {text}")
-    return x
 
 
 def add_subcommands(sub) -> None:
@@ -68,7 +59,8 @@ def add_subcommands(sub) -> None:
     r.add_argument("run_dir", metavar="RUN_DIR", help="folder written by geyer-gait simulate")
     r.add_argument("--format", choices=["mp4", "gif"], default="mp4",
                    help="video format (default mp4)")
-    r.add_argument("--fps", type=_fps, default=30.0, help="frames per second (default 30)")
+    r.add_argument("--fps", type=positive("--fps"), default=30.0,
+                   help="frames per second (default 30)")
     r.add_argument("--stick", action="store_true",
                    help="matplotlib stick figure instead of the MuJoCo rendering")
     r.add_argument("--out", default=None,
