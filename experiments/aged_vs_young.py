@@ -14,12 +14,12 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
-import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import runner  # noqa: E402
 
 # (run name, parameter set, conditions)
 MODELS = [("young", "young-1.3", []),
@@ -51,75 +51,73 @@ SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
 BAR = 18  # the issue's bar: confirmed trends out of 23 for each aged model
 
 
-def _env() -> dict:
-    path = os.environ.get("PYTHONPATH")
-    return dict(os.environ, PYTHONPATH=str(REPO) + (os.pathsep + path if path else ""),
-                MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
-
-
-def _run(cmd: list[str], cwd: Path) -> str:
-    r = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=_env())
-    if r.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()}")
-    return r.stdout
+def models(sets: dict[str, str] | None = None) -> list[tuple[str, str, list[str]]]:
+    """MODELS with the parameter sets of ``sets`` (run name -> set name or TOML file) swapped in."""
+    sets = sets or {}
+    unknown = set(sets) - {n for n, _, _ in MODELS}
+    if unknown:
+        raise ValueError(f"--set: unknown run {sorted(unknown)[0]!r}; allowed: "
+                         + ", ".join(n for n, _, _ in MODELS))
+    return [(n, sets.get(n, p), c) for n, p, c in MODELS]
 
 
 def simulate_cmd(name: str, params: str, conditions: list[str], duration: float) -> list[str]:
-    cmd = ["geyer-gait", "simulate", "--params", params]
-    for c in conditions:
-        cmd += ["--condition", c]
-    return cmd + ["--duration", f"{duration:g}", "--record-hz", str(RECORD_HZ), "--out", name,
-                  "--quiet"]
+    return runner.simulate_cmd(name, params, conditions, duration, record_hz=RECORD_HZ)
 
 
-def commands(duration: float, figures: bool = True) -> list[str]:
+def commands(duration: float, figures: bool = True, sets: dict[str, str] | None = None
+             ) -> list[str]:
     """The study as shell commands, run inside OUT."""
     nf = [] if figures else ["--no-figures"]
-    out = [" ".join(simulate_cmd(n, p, c, duration)) for n, p, c in MODELS]
+    out = [" ".join(simulate_cmd(n, p, c, duration)) for n, p, c in models(sets)]
     out += [" ".join(["geyer-gait", "analyze", n, *nf]) for n, _, _ in MODELS]
     out += [" ".join(["geyer-gait", "compare", "young", n, "--json", *nf]) for n in AGED]
     return out
 
 
-def _reusable(run_dir: Path, duration: float) -> bool:
+def _reusable(run_dir: Path, duration: float, params: str) -> bool:
+    """A run already in OUT of the same parameter set that walked the same duration."""
     try:
         s = json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
         return False
-    return ((run_dir / "timeseries.csv").is_file() and not s.get("fell")
+    same_set = params in (s.get("params_name"), s.get("params_source")) or (
+        Path(params).is_file() and Path(params).resolve() == Path(s.get("params_source", "")))
+    return ((run_dir / "timeseries.csv").is_file() and not s.get("fell") and same_set
             and abs(s.get("time_alive_s", -1.0) - duration) < 0.01)
 
 
 def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
-              short: bool = False, reuse: bool = False, verbose: bool = True) -> dict:
-    """Simulate, analyse and compare; writes the tables into ``out``; returns the results."""
+              short: bool = False, reuse: bool = False, verbose: bool = True,
+              sets: dict[str, str] | None = None) -> dict:
+    """Simulate, analyse and compare; writes the tables into ``out``; returns the results.
+
+    ``sets`` swaps other parameter sets in (e.g. ``{"aged-1.3": "my-aged.toml"}``)."""
     if short:
         duration = min(duration, SHORT_DURATION)
     figures = not short
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    py = [sys.executable, "-m"]
     summaries, metrics = {}, {}
-    for name, params, conds in MODELS:
+    for name, params, conds in models(sets):
         run_dir = out / name
-        if not (reuse and _reusable(run_dir, duration)):
-            cmd = simulate_cmd(name, params, conds, duration)
-            line = _run(py + ["geyer_env.cli"] + cmd[1:], out)
+        if not (reuse and _reusable(run_dir, duration, params)):
+            line = runner.run(simulate_cmd(name, params, conds, duration), out)
             if verbose:
                 print(line.strip().splitlines()[-1] if line.strip() else name)
         summaries[name] = json.loads((run_dir / "summary.json").read_text())
         if summaries[name].get("fell"):
             raise RuntimeError(f"{name} fell at {summaries[name].get('time_alive_s')} s")
-        _run(py + ["geyer_env.analysis.cli", "analyze", name]
-             + ([] if figures else ["--no-figures"]), out)
+        runner.run(["geyer-gait", "analyze", name] + ([] if figures else ["--no-figures"]), out)
         metrics[name] = json.loads((run_dir / "metrics.json").read_text())
     compares = {}
     for name in AGED:
-        text = _run(py + ["geyer_env.analysis.cli", "compare", "young", name, "--json"]
-                    + ([] if figures else ["--no-figures"]), out)
+        text = runner.run(["geyer-gait", "compare", "young", name, "--json"]
+                          + ([] if figures else ["--no-figures"]), out)
         compares[name] = json.loads(text)
     res = {"duration_s": duration, "short": short, "out": str(out),
-           "commands": commands(duration, figures),
+           "sets": {n: p for n, p, _ in models(sets)},
+           "commands": commands(duration, figures, sets),
            "spatiotemporal": {n: {k: metrics[n].get(k) for k, _, _ in SPATIOTEMPORAL}
                               for n, _, _ in MODELS},
            "thesis_table_4_1": THESIS_TABLE_4_1,
@@ -226,10 +224,23 @@ def main(argv: list[str] | None = None) -> int:
                    help=f"{SHORT_DURATION:g} s walks, no figures (CI)")
     p.add_argument("--reuse", action="store_true",
                    help="keep runs already in OUT that walked the same duration")
+    p.add_argument("--set", action="append", default=[], metavar="RUN=PARAMS",
+                   help="simulate RUN (young, aged-1.0, aged-1.3) with another parameter set "
+                        "(name or TOML file); repeatable")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
-    run_study(a.duration, a.out, short=a.short, reuse=a.reuse)
+    sets = {}
+    for item in a.set:
+        name, sep, params = item.partition("=")
+        if not sep or not params:
+            p.error(f"--set {item!r}: expected RUN=PARAMS")
+        sets[name] = str(Path(params).resolve()) if Path(params).is_file() else params
+    try:
+        models(sets)
+    except ValueError as e:
+        p.error(str(e))
+    run_study(a.duration, a.out, short=a.short, reuse=a.reuse, sets=sets)
     return 0
 
 

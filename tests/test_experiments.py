@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 REPO = Path(__file__).resolve().parent.parent
 
 
@@ -34,3 +36,54 @@ def test_option_sensitivity_experiment_short(tmp_path: Path) -> None:
     rows = {row["run"]: row for row in json.loads(out.read_text())}
     assert not rows["gh2010 defaults"]["fell"]
     assert rows["hfl_length_rectified=True"]["time_alive_s"] < 3.0  # falls after ~2 s
+
+
+def _png_has_ink(path: Path) -> bool:
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(path)
+    return img.shape[0] > 200 and float(img[..., :3].std()) > 0.05
+
+
+def test_spasticity_example_short(tmp_path: Path) -> None:
+    out = tmp_path / "sp"
+    r = run("spasticity.py", "--short", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "spasticity.json").read_text())
+    rows = {row["name"]: row for row in res["runs"]}
+    healthy, sp0, sp1 = rows["healthy"], rows["spastic-seed0"], rows["spastic-seed1"]
+    assert not healthy["fell"] and not sp0["fell"]
+    # spastic plantarflexors: more SOL and GAS drive, a plantarflexed (equinus) foot at heel
+    # strike and less dorsiflexion in stance than the healthy gait of the same reflexes
+    assert sp0["sol_mean_stim"] > healthy["sol_mean_stim"] + 0.05
+    assert sp0["gas_mean_stim"] > healthy["gas_mean_stim"] + 0.05
+    assert sp0["ankle_heel_strike_angle_deg"] < healthy["ankle_heel_strike_angle_deg"] - 5.0
+    assert sp0["ankle_peak_dorsiflexion_stance_deg"] < healthy["ankle_peak_dorsiflexion_stance_deg"]
+    # the random factor is seeded: two seeds walk differently, each recorded with its seed
+    assert (sp0["seed"], sp1["seed"]) == (0, 1) and sp0["speed_m_s"] != sp1["speed_m_s"]
+    # the sweep's condition files are the shipped condition with only velocity_gain changed
+    text = (out / "conditions" / "spastic-gain-0.4.toml").read_text()
+    assert "velocity_gain = 0.4" in text and "k = 1.3" in text
+    assert "| spastic-seed0 |" in r.stdout and _png_has_ink(out / "spasticity.png")
+
+
+def test_exo_aged_example_short(tmp_path: Path) -> None:
+    out = tmp_path / "exo"
+    r = run("exo_aged.py", "--short", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "exo_aged.json").read_text())
+    rows = {row["name"]: row for row in res["runs"]}
+    assert not rows["young"]["fell"]
+    for model in ("aged-1.0", "aged-1.3"):
+        bare, exo = rows[f"{model}-exo0"], rows[f"{model}-exo10"]
+        assert "device_mean_power_W" not in bare and "--condition aged" in bare["command"]
+        # the device pushes the ankle into plantarflexion at push-off: positive net work
+        assert exo["device_mean_power_W"] > 0 and exo["device_work_per_stride_J"] > 0
+    # the device torque over its gait phase follows the declared profile: 10 N m at 48 %
+    sys.path.insert(0, str(REPO / "experiments"))
+    from exo_aged import exo_torque_by_phase
+
+    phase, tau = exo_torque_by_phase(out / "aged-1.3-exo10")
+    assert 47.0 <= phase[int(np.nanargmax(tau))] <= 49.0
+    assert abs(float(np.nanmax(tau)) - 10.0) < 0.5 and abs(float(np.nanmean(tau[70:]))) < 1e-9
+    assert "| aged-1.3-exo10 |" in r.stdout and _png_has_ink(out / "exo_aged.png")

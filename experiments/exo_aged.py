@@ -1,0 +1,261 @@
+"""Example: how an ankle exoskeleton changes the aged models' speed and metabolic cost of transport.
+
+    python experiments/exo_aged.py [--duration 30] [--out runs/exo_aged]
+                                   [--figure experiments/exo_aged.png] [--adapt-trials N]
+                                   [--short]
+
+Walks ``aged-1.0`` and ``aged-1.3`` under the ``aged`` condition with the shipped bilateral
+``exo-ankle`` profile scaled to peak torques 0-30 N m (condition files written into
+OUT/conditions/; 0 N m is the model without the device), and ``young-1.3`` healthy as the
+reference. The reflexes are those adapted without the device (a first-time user, no
+re-adaptation). With ``--adapt-trials N`` each aged set is also re-adapted with the optimiser
+(``geyer-gait optimize --condition aged --condition <30 N m exo>``, its own target speed and
+fitness) and, as the control that separates the device from the extra optimisation, re-adapted
+the same way without the device.
+Prints and writes (OUT/exo_aged.md, OUT/exo_aged.json) speed, cadence, step length, metabolic
+cost of transport (Umberger 2003, Wang 2012), device mean power and work per stride; draws one
+figure: speed, CoT and device power against peak torque, and the mean ankle torque of human and
+device over the gait cycle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from runner import mean_cycle, read_json, run, simulate_cmd  # noqa: E402
+
+MODELS = ("aged-1.0", "aged-1.3")
+YOUNG = "young-1.3"
+PEAK_TORQUES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)  # N m; the shipped profile has 30
+SHORT_DURATION = 10.0
+SHORT_TORQUES = (0.0, 10.0)
+ADAPT_TORQUE = 30.0  # N m: the exo the reflexes are re-adapted to with --adapt-trials
+TARGET_SPEED = {"aged-1.0": "1.0", "aged-1.3": "1.3"}  # m/s, the aged sets' own targets
+#: the shipped exo-ankle profile's timing (percent of the stride from heel strike)
+PROFILE = {"peak_time_pct": 48.0, "rise_pct": 20.0, "fall_pct": 7.0, "initial_stride_s": 1.15}
+
+COLUMNS = [("fell", "fell", ""), ("time_alive_s", "time alive [s]", ".1f"),
+           ("speed_m_s", "speed [m/s]", ".3f"),
+           ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
+           ("step_length_m", "step length [m]", ".3f"),
+           ("cot_umberger", "CoT Umberger [J/(kg m)]", ".2f"),
+           ("cot_wang", "CoT Wang [J/(kg m)]", ".2f"),
+           ("device_mean_power_W", "device mean power [W]", ".1f"),
+           ("device_work_per_stride_J", "device net work per stride, one leg [J]", ".1f")]
+
+
+def exo_condition(peak: float) -> str:
+    """The shipped exo-ankle condition with ``peak_torque_Nm`` = peak, as TOML."""
+    body = "".join(f"{k} = {v!r}\n" for k, v in PROFILE.items())
+    return (f'description = "ankle exo, both legs, {peak:g} N m peak (exo-ankle timing)"\n\n'
+            f'[exo]\njoint = "ankle"\nside = "both"\npeak_torque_Nm = {peak!r}\n{body}')
+
+
+def runs(duration: float, torques: tuple[float, ...], out: Path) -> list[dict]:
+    cond_dir = out / "conditions"
+    cond_dir.mkdir(parents=True, exist_ok=True)
+    rows = [{"name": "young", "params": YOUNG, "conditions": [], "peak_torque_Nm": None}]
+    for model in MODELS:
+        for peak in torques:
+            conds = ["aged"]
+            if peak > 0:
+                path = cond_dir / f"exo-ankle-{peak:g}Nm.toml"
+                path.write_text(exo_condition(peak))
+                conds.append(str(path))
+            rows.append({"name": f"{model}-exo{peak:g}", "params": model, "conditions": conds,
+                         "peak_torque_Nm": peak})
+    for r in rows:
+        r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
+    return rows
+
+
+def adapt(model: str, peak: float, trials: int, out: Path) -> dict:
+    """Re-adapt ``model``'s reflexes under ``aged`` (+ the exo at ``peak`` N m if > 0) with the
+    fitness it was found with (its target speed, force effort, TPE, seed 1, 20-s trials); the
+    0 N m run is the control: the same extra optimisation without the device."""
+    conds = ["aged"] + ([str(out / "conditions" / f"exo-ankle-{peak:g}Nm.toml")] if peak else [])
+    name = f"{model}-exo{peak:g}-adapted"
+    toml = out / f"{name}.toml"
+    cmd = ["geyer-gait", "optimize", "--study", name,
+           "--storage", f"sqlite:///{out / 'studies' / (name + '.db')}", "--sampler", "tpe",
+           "--trials", str(trials), "--workers", "1", "--target-speed", TARGET_SPEED[model],
+           "--duration", "20", "--seed", "1", "--params", model, "--space", "table1",
+           "--export", str(toml), "--quiet"]
+    for c in conds:
+        cmd += ["--condition", c]
+    (out / "studies").mkdir(parents=True, exist_ok=True)
+    run(cmd, out)
+    return {"name": name, "params": str(toml), "conditions": conds, "peak_torque_Nm": peak,
+            "adapted_from": model, "optimize_command": cmd}
+
+
+def measure(run_dir: Path) -> dict:
+    s = read_json(run_dir / "summary.json")
+    row = {"fell": bool(s["fell"]), "time_alive_s": s["time_alive_s"],
+           "fall_reason": s.get("fall_reason"), "speed_m_s": s.get("mean_speed_m_s"),
+           "cadence_steps_per_min": s.get("cadence_steps_per_min"),
+           "step_length_m": s.get("step_length_m"),
+           "cot_umberger": s.get("cost_of_transport_umberger_J_per_kg_m"),
+           "cot_wang": s.get("cost_of_transport_wang_J_per_kg_m")}
+    dev = s.get("device")
+    if dev:
+        row["device_mean_power_W"] = dev["both"]["mean_power_W"]
+        row["device_work_per_stride_J"] = 0.5 * (dev["r"]["net_work_per_stride_J"]
+                                                 + dev["l"]["net_work_per_stride_J"])
+    if s["fell"]:  # the summary's steady-state figures of a fall are not a gait: keep them out
+        for k in ("speed_m_s", "cadence_steps_per_min", "step_length_m", "cot_umberger",
+                  "cot_wang"):
+            row[k] = None
+        row["distance_m"] = s.get("distance_m")
+        return row
+    run(["geyer-gait", "analyze", run_dir.name, "--no-figures"], run_dir.parent)
+    m = read_json(run_dir / "metrics.json")
+    row["stance_pct"] = m["stance_pct"]
+    return row
+
+
+def exo_torque_by_phase(run_dir: Path, side: str = "r", skip_s: float = 5.0
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Mean device ankle torque [N m, plantarflexion > 0] in 1 % bins of the device's own gait
+    phase (``gait_phase_<side>_pct``, from heel strike), after the first ``skip_s`` seconds."""
+    with (run_dir / "timeseries.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["time"]) for r in rows])
+    tau = np.array([float(r[f"tau_exo_ankle_{side}_Nm"]) for r in rows])
+    phase = np.array([float(r[f"gait_phase_{side}_pct"]) for r in rows])
+    keep = t >= skip_s
+    bins = np.clip(np.floor(phase[keep]).astype(int), 0, 99)
+    total = np.bincount(bins, weights=tau[keep], minlength=100)
+    count = np.bincount(bins, minlength=100)
+    return np.arange(100) + 0.5, np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+def _fmt(v, f: str) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return format(v, f)
+
+
+def table_markdown(rows: list[dict]) -> str:
+    lines = ["| run | " + " | ".join(label for _, label, _ in COLUMNS) + " |",
+             "|---" * (len(COLUMNS) + 1) + "|"]
+    for r in rows:
+        lines.append(f"| {r['name']} | "
+                     + " | ".join(_fmt(r.get(k), f) for k, _, f in COLUMNS) + " |")
+    return "\n".join(lines)
+
+
+def _value(row: dict, key: str) -> float:
+    """A plotted value: NaN where missing (a fall), device quantities 0 without a device."""
+    if row.get(key) is not None:
+        return row[key]
+    return 0.0 if key.startswith("device") and row["peak_torque_Nm"] == 0 else float("nan")
+
+
+def figure(rows: list[dict], out: Path, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    young = rows[0]
+    fig, axes = plt.subplots(1, 4, figsize=(16, 4), constrained_layout=True)
+    for model, c in zip(MODELS, ("C0", "C1"), strict=True):
+        rs = [r for r in rows if r["params"] == model and not r.get("adapted_from")]
+        t = [r["peak_torque_Nm"] for r in rs]
+        for ax, key in zip(axes[:3], ("speed_m_s", "cot_umberger", "device_mean_power_W"),
+                           strict=True):
+            y = [_value(r, key) for r in rs]
+            ax.plot(t, y, "o-", color=c, label=model)
+            fell = [r["peak_torque_Nm"] for r in rs if r["fell"]]
+            ax.plot(fell, [0.03] * len(fell), "x", color=c, ms=9,
+                    transform=ax.get_xaxis_transform())
+            for r in (r for r in rows if r.get("adapted_from") == model and not r["fell"]):
+                ax.plot([r["peak_torque_Nm"]], [_value(r, key)], "*", color=c, ms=13,
+                        mec="k", label=f"{model} re-adapted" if r["peak_torque_Nm"] else None)
+    axes[0].axhline(young["speed_m_s"], color="k", ls="--", lw=1, label=f"{YOUNG} (healthy)")
+    axes[1].axhline(young["cot_umberger"], color="k", ls="--", lw=1, label=f"{YOUNG} (healthy)")
+    for ax, lab in zip(axes[:3], ("speed [m/s]", "metabolic CoT, Umberger [J/(kg m)]",
+                                  "device mean power, both legs [W]"), strict=True):
+        ax.set_xlabel("exo peak torque [N m]")
+        ax.set_ylabel(lab)
+    axes[0].legend(frameon=False, fontsize=8, title="x: fell; *: reflexes re-adapted",
+                   title_fontsize=8)
+    ax = axes[3]
+    peak = max(r["peak_torque_Nm"] for r in rows[1:])
+    for model, c in zip(MODELS, ("C0", "C1"), strict=True):
+        for r in rows:
+            if (r["params"] == model and r["peak_torque_Nm"] in (0.0, peak) and not r["fell"]
+                    and not r.get("adapted_from")):
+                pct, m, _ = mean_cycle(out / r["name"], "ankle_plantarflexion_moment_Nm")
+                ls = "-" if r["peak_torque_Nm"] == 0 else "--"
+                ax.plot(pct, m, color=c, ls=ls,
+                        label=f"{model}, muscles, exo {r['peak_torque_Nm']:g} N m")
+                if r["peak_torque_Nm"] > 0 and model == MODELS[0]:
+                    ph, tau = exo_torque_by_phase(out / r["name"])
+                    ax.plot(ph, tau, color="k", ls=":", label="device torque (right leg)")
+    ax.set_xlabel("gait cycle [%]")
+    ax.set_ylabel("ankle plantarflexion moment [N m]")
+    ax.legend(frameon=False, fontsize=7)
+    fig.suptitle("aged models under `aged` with an ankle exoskeleton (lines: reflexes adapted "
+                 "without the device; stars: re-adapted with it)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration", type=float, default=30.0, help="walk duration [s] (default 30)")
+    p.add_argument("--out", default="runs/exo_aged", help="output folder")
+    p.add_argument("--figure", default=None, help="figure path (default OUT/exo_aged.png)")
+    p.add_argument("--short", action="store_true",
+                   help=f"{SHORT_DURATION:g} s walks, two torques (CI)")
+    p.add_argument("--adapt-trials", type=int, default=0,
+                   help="also re-adapt each aged set's reflexes to the exo (30 N m) and, as the "
+                        "control, without it, with this many optimiser trials (default 0: no)")
+    a = p.parse_args(argv)
+    if a.duration <= 0:
+        p.error("--duration must be > 0")
+    if a.adapt_trials < 0:
+        p.error("--adapt-trials must be >= 0")
+    duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
+    out = Path(a.out).resolve()
+    rows = runs(duration, SHORT_TORQUES if a.short else PEAK_TORQUES, out)
+    if a.adapt_trials:
+        peak = max(SHORT_TORQUES) if a.short else ADAPT_TORQUE
+        for model in MODELS:
+            for p_ in (0.0, peak):
+                r = adapt(model, p_, a.adapt_trials, out)
+                r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
+                rows.append(r)
+    for r in rows:
+        run(r["command"], out)
+        r.update(measure(out / r["name"]))
+    fig = figure(rows, out, Path(a.figure) if a.figure else out / "exo_aged.png")
+    md = table_markdown(rows)
+    (out / "exo_aged.md").write_text(md + "\n")
+    res = {"duration_s": duration, "short": a.short, "figure": str(fig), "profile": PROFILE,
+           "adapt_trials": a.adapt_trials,
+           "runs": [{**r, "command": " ".join(r["command"]),
+                     **({"optimize_command": " ".join(r["optimize_command"])}
+                        if "optimize_command" in r else {})} for r in rows]}
+    (out / "exo_aged.json").write_text(json.dumps(res, indent=2) + "\n")
+    print(md)
+    print(f"figure: {fig}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""Run ``geyer-gait`` commands from the experiment scripts, as a user would in a shell.
+
+The scripts call the command line (not the Python API) so that every result they show can be
+reproduced with the commands they print. ``run`` uses this checkout's package, whatever is
+installed; ``simulate_cmd`` builds a ``simulate`` command line.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+#: module run by ``python -m`` for each geyer-gait sub-command
+MODULES = {"simulate": "geyer_env.cli", "optimize": "geyer_env.cli", "bench": "geyer_env.cli",
+           "analyze": "geyer_env.analysis.cli", "compare": "geyer_env.analysis.cli",
+           "render": "geyer_env.analysis.cli"}
+
+
+def env() -> dict:
+    """The environment of the sub-processes: this checkout first on PYTHONPATH, headless GL."""
+    path = os.environ.get("PYTHONPATH")
+    return dict(os.environ, PYTHONPATH=str(REPO) + (os.pathsep + path if path else ""),
+                MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+
+
+def run(cmd: list[str], cwd: Path) -> str:
+    """Run ``geyer-gait SUB ...`` (cmd[0] == "geyer-gait") in ``cwd``; its stdout, or raise."""
+    if cmd[0] == "geyer-gait":
+        cmd = [sys.executable, "-m", MODULES[cmd[1]], *cmd[1:]]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, env=env())
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()}")
+    return r.stdout
+
+
+def simulate_cmd(out: str, params: str, conditions: list[str], duration: float,
+                 record_hz: int = 500, seed: int | None = None) -> list[str]:
+    """``geyer-gait simulate`` of ``params`` under ``conditions`` into folder ``out``."""
+    cmd = ["geyer-gait", "simulate", "--params", params]
+    for c in conditions:
+        cmd += ["--condition", c]
+    if seed is not None:
+        cmd += ["--seed", str(seed)]
+    return cmd + ["--duration", f"{duration:g}", "--record-hz", str(record_hz), "--out", out,
+                  "--quiet"]
+
+
+def read_json(path: Path) -> dict:
+    return json.loads(Path(path).read_text())
+
+
+def mean_cycle(run_dir: Path, variable: str, side: str = "both") -> tuple[np.ndarray, ...]:
+    """(gait cycle %, mean, SD) of ``variable`` from the ``cycles.csv`` that analyze wrote."""
+    pct, mean, sd = [], [], []
+    with (Path(run_dir) / "cycles.csv").open() as f:
+        for row in csv.DictReader(f):
+            if row["variable"] == variable and row["side"] == side:
+                pct.append(float(row["gait_cycle_pct"]))
+                mean.append(float(row["mean"]))
+                sd.append(float(row["sd"]))
+    if not pct:
+        raise KeyError(f"{variable} ({side}) is not in {run_dir}/cycles.csv")
+    return np.array(pct), np.array(mean), np.array(sd)

@@ -1,0 +1,202 @@
+"""Example: plantarflexor spasticity against healthy gait (thesis section 5.3.2, SCONE-style).
+
+    python experiments/spasticity.py [--duration 30] [--out runs/spasticity]
+                                     [--figure experiments/spasticity.png] [--short]
+
+Walks ``young-1.3`` healthy, with the shipped ``spastic-plantarflexors`` condition (three seeds
+of its random stimulation factor), with the unilateral ``hemiparetic-r`` condition, and over a
+severity sweep of the stretch-velocity hyper-reflex gain (condition files written into
+OUT/conditions/, the shipped condition with only ``velocity_gain`` changed). Each run is
+simulated and analysed with the command line; the script prints and writes (OUT/spasticity.md,
+OUT/spasticity.json) a table of speed, cadence, step length, ankle and SOL/GAS quantities, and
+draws one figure: mean gait cycles healthy vs spastic (ankle angle, SOL and GAS stimulation,
+ankle moment), the hemiparetic ankle per leg, and the severity sweep.
+The reflex parameters are not re-adapted to the condition: this is the gait of a controller
+tuned for healthy muscles, facing spastic ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from runner import mean_cycle, read_json, run, simulate_cmd  # noqa: E402
+
+PARAMS = "young-1.3"
+SPASTIC = "spastic-plantarflexors"
+SEEDS = (0, 1, 2)
+VELOCITY_GAINS = (0.0, 0.1, 0.2, 0.4, 0.8)  # per l_opt/s; the shipped condition has 0.1
+SHORT_DURATION = 10.0
+SHORT_GAINS = (0.0, 0.4)
+SHORT_SEEDS = (0, 1)
+
+#: (column, label, format) of the result table
+COLUMNS = [("fell", "fell", ""), ("time_alive_s", "time alive [s]", ".1f"),
+           ("speed_m_s", "speed [m/s]", ".3f"),
+           ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
+           ("step_length_m", "step length [m]", ".3f"),
+           ("ankle_peak_dorsiflexion_stance_deg", "peak stance dorsiflexion [deg]", ".1f"),
+           ("ankle_heel_strike_angle_deg", "ankle at heel strike [deg]", ".1f"),
+           ("sol_mean_stim", "SOL mean stimulation", ".3f"),
+           ("gas_mean_stim", "GAS mean stimulation", ".3f"),
+           ("cot_umberger", "CoT Umberger [J/(kg m)]", ".2f")]
+
+
+def spastic_condition(gain: float) -> str:
+    """The shipped spastic-plantarflexors condition with ``velocity_gain`` = gain, as TOML."""
+    return (f'description = "SOL and GAS spastic as {SPASTIC}, stretch-velocity gain {gain:g}"\n'
+            "\n[[spasticity]]\ntarget = \"plantarflexors\"\nside = \"both\"\nk = 1.3\n"
+            f"hold_ms = 20.0\ntone = 0.02\nvelocity_gain = {gain!r}\n"
+            "velocity_threshold = 0.1\ndelay_ms = 20.0\n")
+
+
+def runs(duration: float, gains: tuple[float, ...], seeds: tuple[int, ...], out: Path
+         ) -> list[dict]:
+    """The runs of the example: name, folder, conditions, seed and group."""
+    cond_dir = out / "conditions"
+    cond_dir.mkdir(parents=True, exist_ok=True)
+    rows = [{"name": "healthy", "conditions": [], "seed": 0, "group": "main"}]
+    rows += [{"name": f"spastic-seed{s}", "conditions": [SPASTIC], "seed": s, "group": "main"}
+             for s in seeds]
+    rows.append({"name": "hemiparetic-r", "conditions": ["hemiparetic-r"], "seed": 0,
+                 "group": "main"})
+    for g in gains:
+        path = cond_dir / f"spastic-gain-{g:g}.toml"
+        path.write_text(spastic_condition(g))
+        rows.append({"name": f"gain-{g:g}", "conditions": [str(path)], "seed": 0,
+                     "group": "sweep", "velocity_gain": g})
+    for r in rows:
+        r["command"] = simulate_cmd(r["name"], PARAMS, r["conditions"], duration, seed=r["seed"])
+    return rows
+
+
+def measure(run_dir: Path) -> dict:
+    """The table's quantities of one run (analysed when it walked enough strides)."""
+    s = read_json(run_dir / "summary.json")
+    row = {"fell": bool(s["fell"]), "time_alive_s": s["time_alive_s"],
+           "fall_reason": s.get("fall_reason"), "seed": s.get("seed"),
+           "cot_umberger": s.get("cost_of_transport_umberger_J_per_kg_m")}
+    try:
+        run(["geyer-gait", "analyze", run_dir.name, "--no-figures"], run_dir.parent)
+    except RuntimeError as e:  # too few strides after a fall: reported, not hidden
+        row["analysis_error"] = str(e).splitlines()[-1]
+        row["speed_m_s"] = s.get("mean_speed_m_s")
+        return row
+    m = read_json(run_dir / "metrics.json")
+    for k in ("speed_m_s", "cadence_steps_per_min", "step_length_m", "stance_pct"):
+        row[k] = m[k]
+    pct, ankle, _ = mean_cycle(run_dir, "ankle_dorsiflexion_deg")
+    stance = pct <= m["stance_pct"]
+    row["ankle_peak_dorsiflexion_stance_deg"] = float(ankle[stance].max())
+    row["ankle_heel_strike_angle_deg"] = float(ankle[0])
+    row["sol_mean_stim"] = float(mean_cycle(run_dir, "stim_SOL")[1].mean())
+    row["gas_mean_stim"] = float(mean_cycle(run_dir, "stim_GAS")[1].mean())
+    return row
+
+
+def _fmt(v, f: str) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return format(v, f)
+
+
+def table_markdown(rows: list[dict]) -> str:
+    head = "| run | " + " | ".join(label for _, label, _ in COLUMNS) + " |"
+    lines = [head, "|---" * (len(COLUMNS) + 1) + "|"]
+    for r in rows:
+        lines.append(f"| {r['name']} | "
+                     + " | ".join(_fmt(r.get(k), f) for k, _, f in COLUMNS) + " |")
+    return "\n".join(lines)
+
+
+def figure(rows: list[dict], out: Path, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    by = {r["name"]: r for r in rows}
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+    panels = [("ankle_dorsiflexion_deg", "ankle dorsiflexion [deg]"),
+              ("stim_SOL", "SOL stimulation"), ("stim_GAS", "GAS stimulation"),
+              ("ankle_plantarflexion_moment_Nm_per_kg", "ankle plantarflexion moment [N m/kg]")]
+    styles = [("healthy", "healthy", "k"), ("spastic-seed0", f"{SPASTIC} (seed 0)", "C3")]
+    for ax, (var, label) in zip(axes.flat[:4], panels, strict=True):
+        for name, lab, c in styles:
+            if "analysis_error" in by[name]:
+                continue
+            pct, m, sd = mean_cycle(out / name, var)
+            ax.plot(pct, m, color=c, label=lab)
+            ax.fill_between(pct, m - sd, m + sd, color=c, alpha=0.2, lw=0)
+        ax.axvline(by["healthy"].get("stance_pct", 60), color="0.6", ls=":", lw=1)
+        ax.set_xlabel("gait cycle [%]")
+        ax.set_ylabel(label)
+    axes.flat[0].legend(frameon=False, fontsize=8)
+    ax = axes.flat[4]
+    hemi = out / "hemiparetic-r"
+    if "analysis_error" not in by["hemiparetic-r"]:
+        for side, c, lab in (("r", "C3", "right (affected)"), ("l", "C0", "left")):
+            pct, m, _ = mean_cycle(hemi, "ankle_dorsiflexion_deg", side)
+            ax.plot(pct, m, color=c, label=f"hemiparetic-r, {lab}")
+        pct, m, _ = mean_cycle(out / "healthy", "ankle_dorsiflexion_deg")
+        ax.plot(pct, m, color="k", ls="--", lw=1, label="healthy")
+        ax.legend(frameon=False, fontsize=8)
+    ax.set_xlabel("gait cycle [%]")
+    ax.set_ylabel("ankle dorsiflexion [deg]")
+    ax = axes.flat[5]
+    sweep = [r for r in rows if r["group"] == "sweep"]
+    g = [r["velocity_gain"] for r in sweep]
+    ax.plot(g, [r.get("speed_m_s") or float("nan") for r in sweep], "o-", color="C0")
+    for r in sweep:
+        if r["fell"]:
+            ax.annotate(f"fell {r['time_alive_s']:.1f} s", (r["velocity_gain"],
+                        r.get("speed_m_s") or 0.0), fontsize=8, color="C3")
+    ax.set_xlabel("hyper-reflex gain [per l_opt/s]")
+    ax.set_ylabel("speed [m/s]", color="C0")
+    ax2 = ax.twinx()
+    ax2.plot(g, [r.get("ankle_peak_dorsiflexion_stance_deg") or float("nan") for r in sweep],
+             "s--", color="C3")
+    ax2.set_ylabel("peak stance dorsiflexion [deg]", color="C3")
+    fig.suptitle(f"{PARAMS}: plantarflexor spasticity vs healthy (reflexes not re-adapted)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration", type=float, default=30.0, help="walk duration [s] (default 30)")
+    p.add_argument("--out", default="runs/spasticity", help="output folder")
+    p.add_argument("--figure", default=None, help="figure path (default OUT/spasticity.png)")
+    p.add_argument("--short", action="store_true",
+                   help=f"{SHORT_DURATION:g} s walks, two seeds, two sweep points (CI)")
+    a = p.parse_args(argv)
+    if a.duration <= 0:
+        p.error("--duration must be > 0")
+    duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
+    out = Path(a.out).resolve()
+    rows = runs(duration, SHORT_GAINS if a.short else VELOCITY_GAINS,
+                SHORT_SEEDS if a.short else SEEDS, out)
+    for r in rows:
+        run(r["command"], out)
+        r.update(measure(out / r["name"]))
+    fig = figure(rows, out, Path(a.figure) if a.figure else out / "spasticity.png")
+    md = table_markdown(rows)
+    (out / "spasticity.md").write_text(md + "\n")
+    res = {"params": PARAMS, "duration_s": duration, "short": a.short, "figure": str(fig),
+           "runs": [{**r, "command": " ".join(r["command"])} for r in rows]}
+    (out / "spasticity.json").write_text(json.dumps(res, indent=2) + "\n")
+    print(md)
+    print(f"figure: {fig}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
