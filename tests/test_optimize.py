@@ -1,7 +1,8 @@
 """geyer-gait optimize / study-report: real short studies on SQLite, resume, SIGKILL, samplers.
 
-Real studies are kept small (<= 6 trials of 1 s simulated, <= 2 workers) so the suite stays
-cheap on a 2-core machine.
+Real studies are kept small (<= 6 trials of 1 s simulated, <= 2 workers; the SIGKILL tests
+walk 60 s per trial, ~2 s wall, so there is a trial to kill mid-walk) so the suite stays cheap on
+a 2-core machine.
 """
 
 from __future__ import annotations
@@ -352,6 +353,32 @@ def test_a_trial_that_raises_fails_with_its_reason_and_the_study_goes_on(tmp_pat
     assert rows["1"]["fail_reason"] == "RuntimeError: simulated divergence"
 
 
+def test_a_trial_has_a_heartbeat_before_it_names_its_worker(tmp_path, monkeypatch):
+    """Optuna's heartbeat thread writes the first beat asynchronously, and a RUNNING trial with
+    no beat never goes stale; so the objective beats before it records the worker (a command
+    killed in between left a trial its next run waited for for ever)."""
+    import sqlite3
+
+    db = tmp_path / "b.db"
+    seen = {}
+
+    def evaluate(*args, **kw):  # the simulation: the worker is recorded by now
+        with sqlite3.connect(db) as c:
+            seen["beats"] = c.execute("SELECT COUNT(*) FROM trial_heartbeats").fetchone()[0]
+        raise RuntimeError("killed here")
+
+    monkeypatch.setattr(st, "evaluate", evaluate)
+    study = optuna.create_study(study_name="b", storage=st.open_storage(f"sqlite:///{db}"),
+                                direction="maximize")
+    with warnings.catch_warnings():  # "heartbeat ... supposed to be used with Study.optimize"
+        warnings.simplefilter("ignore", UserWarning)
+        trial = study.ask()  # no heartbeat thread: only the objective can beat
+    objective = st.make_objective(spc.load("table1"), pr.load("default"), Task(V, DUR), "random")
+    with pytest.raises(RuntimeError, match="killed here"):
+        objective(trial)
+    assert "worker" in study.trials[0].user_attrs and seen == {"beats": 1}
+
+
 def _csv(study, path):
     from geyer_env.optimize.report import write_csv
 
@@ -362,30 +389,50 @@ def _csv(study, path):
 # ----------------------------------------------------------------------------- SIGKILL
 
 
-def _wait_running_trial(db: Path, name: str, timeout: float = 180.0):
-    """Poll the storage until a trial is RUNNING in a worker; (trial number, worker pid)."""
+def _wait_running_trial(db: Path, name: str, timeout: float = 120.0):
+    """Poll the study's SQLite file until a trial is walking in a worker; (trial number, worker
+    pid) of the one that started last.
+
+    Walking: RUNNING, with its worker, its heartbeat and its sampled parameters recorded (so the
+    worker has left the gate and the suggests, and is in the simulation). The file is read with
+    plain read-only SQLite: an Optuna storage opened here would create the tables itself and
+    could race the command creating them (it then fails and never creates the study).
+    """
+    import sqlite3
+    from contextlib import closing
+
+    query = """SELECT t.number, a.value_json FROM trials t
+               JOIN studies s ON s.study_id = t.study_id
+               JOIN trial_user_attributes a ON a.trial_id = t.trial_id AND a.key = 'worker'
+               JOIN trial_heartbeats h ON h.trial_id = t.trial_id
+               WHERE s.study_name = ? AND t.state = 'RUNNING'
+                 AND EXISTS (SELECT 1 FROM trial_params p WHERE p.trial_id = t.trial_id)
+               ORDER BY t.datetime_start DESC, t.number DESC LIMIT 1"""
     t0 = time.monotonic()
-    storage, last_error = None, None
+    last_error: Exception | None = None
+    polls = 0
     while time.monotonic() - t0 < timeout:
+        polls += 1
         if db.is_file():
             try:
-                storage = storage or optuna.storages.RDBStorage(f"sqlite:///{db}")
-                study = optuna.load_study(study_name=name, storage=storage)
-                for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-                    if "worker" in t.user_attrs:
-                        return t.number, int(t.user_attrs["worker"].rsplit(":", 1)[1])
-            except (KeyError, Exception) as e:  # noqa: B014 (study not created yet)
+                with closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)) as c:
+                    row = c.execute(query, (name,)).fetchone()
+                if row is not None:
+                    return row[0], int(json.loads(row[1]).rsplit(":", 1)[1])
+            except sqlite3.Error as e:  # tables not created yet, a writer mid-checkpoint, ...
                 last_error = e
-        time.sleep(0.01)
-    raise AssertionError(f"no RUNNING trial seen (last error: {last_error!r})")
+        time.sleep(0.02)
+    raise AssertionError(f"no walking trial of study {name!r} seen in {timeout:g} s "
+                         f"({polls} polls, last error: {last_error!r})")
 
 
-def _walking_trials(tmp_path: Path) -> list[str]:
-    """Flags that make every trial a full 20-s walk: a narrow space around Table I, no
-    cut-offs (random points of the wide space mostly fall within milliseconds of wall time)."""
+def _walking_trials(tmp_path: Path, duration: float = 20.0) -> list[str]:
+    """Flags that make every trial a full walk of ``duration`` s (20 s: ~0.6 s wall on an idle
+    core): a narrow space around Table I, no cut-offs (random points of the wide space mostly
+    fall within milliseconds of wall time)."""
     space = tmp_path / "narrow.toml"
     space.write_text("[space.G_SOL]\nlow = 1.19\nhigh = 1.21\n")
-    return ["--space", str(space), "--no-cutoffs", "--duration", "20"]
+    return ["--space", str(space), "--no-cutoffs", "--duration", f"{duration:g}"]
 
 
 def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
@@ -394,14 +441,14 @@ def _popen(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
-@pytest.mark.slow  # timing-sensitive on a loaded 2-core CI machine; the whole-command kill below
 def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_path):
-    # every trial walks 20 s (~0.5 s wall): there is always a RUNNING trial to see and kill
+    # every trial walks 60 s (~2 s wall on an idle core, more under load): the trial the poll
+    # picks has just started its simulation and is still walking when the kill lands
     args = optimize_args("k", "random", 6, "--workers", "2", "--heartbeat", "1",
-                         *_walking_trials(tmp_path))
+                         *_walking_trials(tmp_path, 60.0))
     p = _popen(args, tmp_path)
     number, pid = _wait_running_trial(tmp_path / "runs" / "studies" / "k.db", "k")
-    os.kill(pid, signal.SIGKILL)  # the first trial of a fresh worker lasts > 0.3 s
+    os.kill(pid, signal.SIGKILL)
     out, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
     r = cli(*args, cwd=tmp_path)  # running it again finds the study complete
@@ -424,7 +471,7 @@ def test_sigkill_of_a_worker_mid_trial_loses_nothing_and_its_trial_is_rerun(tmp_
 
 def test_sigkill_of_the_whole_command_then_rerun_completes_through_the_heartbeat(tmp_path):
     args = optimize_args("h", "random", 5, "--workers", "2", "--heartbeat", "1",
-                         *_walking_trials(tmp_path))
+                         *_walking_trials(tmp_path, 60.0))  # still walking when killed
     p = _popen(args, tmp_path, start_new_session=True)
     number, _ = _wait_running_trial(tmp_path / "runs" / "studies" / "h.db", "h")
     os.killpg(p.pid, signal.SIGKILL)  # parent and workers: nobody is left to clean up

@@ -326,6 +326,15 @@ def split_values(values: dict[str, float]) -> tuple[dict[str, float], dict[str, 
     return reflex, {n: v for n, v in values.items() if n not in pr.REFLEX}
 
 
+def _first_beat(trial: optuna.Trial) -> None:
+    """Record the trial's heartbeat now, before its worker. Optuna's heartbeat thread writes the
+    first beat asynchronously, and a RUNNING trial with no beat is never stale to Optuna: a
+    command killed in between left a trial that its next run waited for for ever."""
+    storage = trial.study._storage
+    if getattr(storage, "get_heartbeat_interval", lambda: None)():
+        storage.record_heartbeat(trial._trial_id)
+
+
 def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler_name: str,
                    gate: _Gate | None = None, cutoffs: co.Cutoffs = co.OFF,
                    conditions: cn.ConditionSet | None = None, condition_seed: int = 0):
@@ -333,6 +342,7 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
     conditions = conditions or cn.ConditionSet()
 
     def objective(trial: optuna.Trial) -> float:
+        _first_beat(trial)  # a trial that names its worker always goes stale once it is dead
         trial.set_user_attr("worker", token)
         if gate is not None:
             gate.release()  # the trial exists in the storage: other workers may count it now
