@@ -80,6 +80,10 @@ def measure(run_dir: Path) -> dict:
     row = {"fell": bool(s["fell"]), "time_alive_s": s["time_alive_s"],
            "fall_reason": s.get("fall_reason"), "seed": s.get("seed"),
            "cot_umberger": s.get("cost_of_transport_umberger_J_per_kg_m")}
+    if s["fell"]:  # the summary's figures of a few steps before a fall are not a gait
+        row["cot_umberger"] = None
+        row["distance_m"] = s.get("distance_m")
+        return row
     try:
         run(["geyer-gait", "analyze", run_dir.name, "--no-figures"], run_dir.parent)
     except RuntimeError as e:  # too few strides after a fall: reported, not hidden
@@ -151,17 +155,20 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
     ax.set_ylabel("ankle dorsiflexion [deg]")
     ax = axes.flat[5]
     sweep = [r for r in rows if r["group"] == "sweep"]
-    g = [r["velocity_gain"] for r in sweep]
-    ax.plot(g, [r.get("speed_m_s") or float("nan") for r in sweep], "o-", color="C0")
+    walked = [r for r in sweep if not r["fell"] and "analysis_error" not in r]
+    g = [r["velocity_gain"] for r in walked]
+    ax.plot(g, [r["speed_m_s"] for r in walked], "o-", color="C0")
     for r in sweep:
         if r["fell"]:
-            ax.annotate(f"fell {r['time_alive_s']:.1f} s", (r["velocity_gain"],
-                        r.get("speed_m_s") or 0.0), fontsize=8, color="C3")
+            ax.plot([r["velocity_gain"]], [0.05], "x", color="C3", ms=9,
+                    transform=ax.get_xaxis_transform())
+            ax.annotate(f"fell at {r['time_alive_s']:.1f} s", (r["velocity_gain"], 0.09),
+                        xycoords=ax.get_xaxis_transform(), fontsize=8, color="C3",
+                        ha="center")
     ax.set_xlabel("hyper-reflex gain [per l_opt/s]")
     ax.set_ylabel("speed [m/s]", color="C0")
     ax2 = ax.twinx()
-    ax2.plot(g, [r.get("ankle_peak_dorsiflexion_stance_deg") or float("nan") for r in sweep],
-             "s--", color="C3")
+    ax2.plot(g, [r["ankle_peak_dorsiflexion_stance_deg"] for r in walked], "s--", color="C3")
     ax2.set_ylabel("peak stance dorsiflexion [deg]", color="C3")
     fig.suptitle(f"{PARAMS}: plantarflexor spasticity vs healthy (reflexes not re-adapted)")
     path.parent.mkdir(parents=True, exist_ok=True)

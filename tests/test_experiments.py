@@ -87,3 +87,20 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
     assert 47.0 <= phase[int(np.nanargmax(tau))] <= 49.0
     assert abs(float(np.nanmax(tau)) - 10.0) < 0.5 and abs(float(np.nanmean(tau[70:]))) < 1e-9
     assert "| aged-1.3-exo10 |" in r.stdout and _png_has_ink(out / "exo_aged.png")
+
+
+def test_aged_fitness_experiment_short(tmp_path: Path) -> None:
+    # two trials per study: each study's best is its start, young-1.3, which falls under aged
+    out = tmp_path / "af"
+    r = run("aged_fitness.py", "--seeds", "3", "--trials", "2", "--trial-duration", "2",
+            "--short", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "aged_fitness.json").read_text())
+    (row,) = res["seeds"]
+    assert row["seed"] == 3 and "aged-1.0 fell at 1.9" in row["error"]
+    for name in ("young", "aged-1.0", "aged-1.3"):
+        cmd = row["optimize_commands"][name]
+        assert "--effort umberger" in cmd and "--seed 3" in cmd
+        assert ("--condition aged" in cmd) == name.startswith("aged")
+        assert (out / "seed-3" / f"{name}.toml").is_file()
+    assert "| 3 | aged-1.0 fell at 1.9" in r.stdout

@@ -1,0 +1,116 @@
+"""Does the fitness decide the aged-versus-young trends? Re-adapt all three models with one
+effort term and several optimiser seeds, then score each seed's trio on the 23 trends.
+
+    python experiments/aged_fitness.py [--effort umberger] [--seeds 1 2] [--trials 800]
+                                       [--trial-duration 20] [--walk 60]
+                                       [--out runs/aged_fitness] [--short]
+
+For each seed: three ``geyer-gait optimize`` studies from ``young-1.3`` (TPE, Table I space,
+one worker, so a study is reproducible from its seed): young at 1.3 m/s healthy, aged at 1.0
+and 1.3 m/s under ``--condition aged``, all with the same ``--effort``; then the
+aged-versus-young study (``aged_vs_young.run_study``, ``--walk`` s walks) on the exported sets.
+Writes OUT/seed-N/{young,aged-1.0,aged-1.3}.toml, the studies, the study tables, and
+OUT/aged_fitness.{json,md}: confirmed trends, speed, cadence and step length per seed. Studies
+resume, so an interrupted run continues where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import aged_vs_young as avy  # noqa: E402
+from runner import run  # noqa: E402
+
+START = "young-1.3"
+#: run name of the study -> (target speed [m/s], conditions)
+TARGETS = {"young": ("1.3", []), "aged-1.0": ("1.0", ["aged"]), "aged-1.3": ("1.3", ["aged"])}
+
+
+def optimize_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: float,
+                 seed_dir: Path) -> list[str]:
+    speed, conds = TARGETS[name]
+    cmd = ["geyer-gait", "optimize", "--study", f"{name}-{effort}-s{seed}",
+           "--storage", f"sqlite:///{seed_dir / 'studies' / (name + '.db')}",
+           "--sampler", "tpe", "--trials", str(trials), "--workers", "1",
+           "--target-speed", speed, "--duration", f"{trial_duration:g}", "--seed", str(seed),
+           "--params", START, "--space", "table1", "--effort", effort,
+           "--export", str(seed_dir / f"{name}.toml"), "--quiet"]
+    for c in conds:
+        cmd += ["--condition", c]
+    return cmd
+
+
+def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: float,
+             out: Path, short: bool) -> dict:
+    seed_dir = out / f"seed-{seed}"
+    (seed_dir / "studies").mkdir(parents=True, exist_ok=True)
+    cmds = {n: optimize_cmd(n, seed, effort, trials, trial_duration, seed_dir) for n in TARGETS}
+    for cmd in cmds.values():
+        run(cmd, out)
+    sets = {n: str(seed_dir / f"{n}.toml") for n in TARGETS}
+    try:
+        res = avy.run_study(walk, seed_dir / "study", short=short, verbose=False, sets=sets)
+    except RuntimeError as e:  # a re-adapted set that falls in the long walk: reported
+        return {"seed": seed, "error": str(e).splitlines()[-1],
+                "optimize_commands": {n: " ".join(c) for n, c in cmds.items()}}
+    st = res["spatiotemporal"]
+    return {"seed": seed, "confirmed": res["confirmed"], "total": res["total"],
+            "speed_m_s": {n: st[n]["speed_m_s"] for n in TARGETS},
+            "cadence_steps_per_min": {n: st[n]["cadence_steps_per_min"] for n in TARGETS},
+            "step_length_m": {n: st[n]["step_length_m"] for n in TARGETS},
+            "confirmed_metrics": {n: [r["metric"] for r in res["trends"] if r[f"{n}_confirmed"]]
+                                  for n in avy.AGED},
+            "optimize_commands": {n: " ".join(c) for n, c in cmds.items()}}
+
+
+def markdown(rows: list[dict], effort: str) -> str:
+    lines = [f"effort = {effort}", "",
+             "| seed | aged-1.0 confirmed | aged-1.3 confirmed | speed young / aged-1.0 / "
+             "aged-1.3 [m/s] | cadence [steps/min] | step length [m] |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['seed']} | {r['error']} | | | | |")
+            continue
+        trio = ("young", "aged-1.0", "aged-1.3")
+        lines.append(
+            f"| {r['seed']} | {r['confirmed']['aged-1.0']}/23 | {r['confirmed']['aged-1.3']}/23 "
+            "| " + " / ".join(f"{r['speed_m_s'][n]:.3f}" for n in trio)
+            + " | " + " / ".join(f"{r['cadence_steps_per_min'][n]:.1f}" for n in trio)
+            + " | " + " / ".join(f"{r['step_length_m'][n]:.3f}" for n in trio) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--effort", default="umberger", choices=("force", "umberger", "wang"))
+    p.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--trials", type=int, default=800, help="trials per study (default 800)")
+    p.add_argument("--trial-duration", type=float, default=20.0,
+                   help="simulated seconds per trial (default 20)")
+    p.add_argument("--walk", type=float, default=60.0,
+                   help="walk of the aged-versus-young comparison [s] (default 60)")
+    p.add_argument("--out", default="runs/aged_fitness", help="output folder")
+    p.add_argument("--short", action="store_true", help="study in short mode (10 s, no figures)")
+    a = p.parse_args(argv)
+    if a.trials < 1 or a.trial_duration <= 0 or a.walk <= 0:
+        p.error("--trials must be >= 1, --trial-duration and --walk > 0")
+    out = Path(a.out).resolve()
+    rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short)
+            for s in a.seeds]
+    md = markdown(rows, a.effort)
+    (out / "aged_fitness.md").write_text(md + "\n")
+    (out / "aged_fitness.json").write_text(json.dumps(
+        {"effort": a.effort, "trials": a.trials, "trial_duration_s": a.trial_duration,
+         "walk_s": a.walk, "short": a.short, "start": START, "seeds": rows}, indent=2) + "\n")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
