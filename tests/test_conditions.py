@@ -65,7 +65,8 @@ def changed(mus: np.ndarray) -> set[tuple[int, str]]:
 def test_shipped_conditions_load_and_are_listed():
     names = cn.shipped()
     for n in ("aged", "weak-plantarflexors", "contracture-plantarflexors",
-              "spastic-plantarflexors", "hemiparetic-r", "exo-ankle", "push", "slope-5deg"):
+              "spastic-plantarflexors", "hemiparetic-r", "exo-ankle", "push", "slope-5deg",
+              "slow-reflexes"):
         assert n in names
         c = cn.load(n)
         assert c.name == n and c.description and c.fields
@@ -116,6 +117,15 @@ def test_neural_delay_factor_scales_every_reflex_delay(tmp_path):
     assert n[rf.D_LOAD] == round(0.0075 / DT) - 1  # still one step shorter for the GRF lag
     np.testing.assert_array_equal(rf.delay_steps(DT, sim.ro, 1, 1.0),
                                   Simulation("default").dsteps)
+
+
+def test_shipped_slow_reflexes_compose_with_aged_to_24_12_6_ms():
+    s = cn.resolve(["aged", "slow-reflexes"])
+    assert s.delay_factor == 1.2 and cn.resolve(["slow-reflexes", "aged"]).delay_factor == 1.2
+    np.testing.assert_array_equal(s.apply_muscles(MUS), cn.resolve("aged").apply_muscles(MUS))
+    n = Simulation("default", conditions=["aged", "slow-reflexes"]).dsteps
+    assert n[rf.D_F_SOL] == round(0.024 / DT) and n[rf.D_F_VAS] == round(0.012 / DT)
+    assert n[rf.D_THETA] == round(0.006 / DT)
 
 
 def test_composition_order_does_not_change_the_result(tmp_path):
