@@ -1,6 +1,7 @@
 """The aged-versus-young study: young-1.3 against aged-1.0 and aged-1.3 (thesis chapter 4).
 
     python experiments/aged_vs_young.py [--duration 60] [--out runs/aged_vs_young] [--short]
+                                        [--fitness force|metabolic] [--set RUN=PARAMS ...]
 
 Simulates the three models with ``geyer-gait simulate`` (500 Hz recording) into OUT/<name>/,
 runs ``geyer-gait analyze`` on each and ``geyer-gait compare young aged-X --json`` for both aged
@@ -21,11 +22,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import runner  # noqa: E402
 
+REPO = runner.REPO
+
 # (run name, parameter set, conditions)
 MODELS = [("young", "young-1.3", []),
           ("aged-1.0", "aged-1.0", ["aged"]),
           ("aged-1.3", "aged-1.3", ["aged"])]
 AGED = ("aged-1.0", "aged-1.3")
+#: fitness variant -> the parameter sets it swaps in: "force" is the thesis' fitness (speed,
+#: survival, muscle-force effort; the sets of experiments/aged_sets.md), "metabolic" the same
+#: with the Umberger 2003 metabolic effort for all three models (experiments/aged_fitness.md)
+VARIANTS = {"force": {},
+            "metabolic": {"young": "young-1.3-metabolic", "aged-1.0": "aged-1.0-metabolic",
+                          "aged-1.3": "aged-1.3-metabolic"}}
 SHORT_DURATION = 10.0  # s: 8 s leaves too few strides after the first 3 for a mean cycle
 RECORD_HZ = 500
 
@@ -89,10 +98,14 @@ def _reusable(run_dir: Path, duration: float, params: str) -> bool:
 
 def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
               short: bool = False, reuse: bool = False, verbose: bool = True,
-              sets: dict[str, str] | None = None) -> dict:
+              sets: dict[str, str] | None = None, fitness: str = "force") -> dict:
     """Simulate, analyse and compare; writes the tables into ``out``; returns the results.
 
-    ``sets`` swaps other parameter sets in (e.g. ``{"aged-1.3": "my-aged.toml"}``)."""
+    ``fitness`` picks the trio of parameter sets (VARIANTS); ``sets`` swaps other parameter
+    sets in on top (e.g. ``{"aged-1.3": "my-aged.toml"}``)."""
+    if fitness not in VARIANTS:
+        raise ValueError(f"fitness = {fitness!r} is not one of: {', '.join(VARIANTS)}")
+    sets = {**VARIANTS[fitness], **(sets or {})}
     if short:
         duration = min(duration, SHORT_DURATION)
     figures = not short
@@ -115,7 +128,7 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
         text = runner.run(["geyer-gait", "compare", "young", name, "--json"]
                           + ([] if figures else ["--no-figures"]), out)
         compares[name] = json.loads(text)
-    res = {"duration_s": duration, "short": short, "out": str(out),
+    res = {"duration_s": duration, "short": short, "out": str(out), "fitness": fitness,
            "sets": {n: p for n, p, _ in models(sets)},
            "commands": commands(duration, figures, sets),
            "spatiotemporal": {n: {k: metrics[n].get(k) for k, _, _ in SPATIOTEMPORAL}
@@ -193,7 +206,8 @@ def trends_markdown(res: dict) -> str:
     lines.append("")
     lines.append(f"Confirmed: aged-1.0 {c['aged-1.0']}/{t['aged-1.0']}, aged-1.3 "
                  f"{c['aged-1.3']}/{t['aged-1.3']} (bar: >= {res['bar']}/23; thesis 14/23 and "
-                 "12/23, re-analysis of its code 7/23 and 5/23).")
+                 f"12/23, re-analysis of its code 7/23 and 5/23); {res.get('fitness', 'force')} "
+                 "fitness.")
     return "\n".join(lines)
 
 
@@ -219,7 +233,12 @@ def write_tables(res: dict, out: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=60.0, help="walk duration [s] (default 60)")
-    p.add_argument("--out", default="runs/aged_vs_young", help="output folder")
+    p.add_argument("--fitness", choices=tuple(VARIANTS), default="force",
+                   help="which re-adapted trio: the thesis' force effort (default) or the "
+                        "metabolic (Umberger) one")
+    p.add_argument("--out", default=None,
+                   help="output folder (default runs/aged_vs_young, -metabolic appended for "
+                        "--fitness metabolic)")
     p.add_argument("--short", action="store_true",
                    help=f"{SHORT_DURATION:g} s walks, no figures (CI)")
     p.add_argument("--reuse", action="store_true",
@@ -240,7 +259,8 @@ def main(argv: list[str] | None = None) -> int:
         models(sets)
     except ValueError as e:
         p.error(str(e))
-    run_study(a.duration, a.out, short=a.short, reuse=a.reuse, sets=sets)
+    out = a.out or "runs/aged_vs_young" + ("" if a.fitness == "force" else f"-{a.fitness}")
+    run_study(a.duration, out, short=a.short, reuse=a.reuse, sets=sets, fitness=a.fitness)
     return 0
 
 

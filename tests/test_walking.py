@@ -129,10 +129,16 @@ def test_young_1_3_walks_60s_at_1_3() -> None:
     assert s["mean_speed_m_s"] == pytest.approx(1.3, abs=0.05)
 
 
-@pytest.mark.parametrize("name, speed", [("aged-1.0", 1.0), ("aged-1.3", 1.3)])
-def test_aged_sets_walk_at_their_speed_under_the_aged_condition(name: str, speed: float) -> None:
-    """experiments/aged_sets.md: re-adapted reflexes walk with the aged muscles."""
-    sim = Simulation(name, conditions=["aged"])
+@pytest.mark.parametrize("name, speed, conditions",
+                         [("aged-1.0", 1.0, ["aged"]), ("aged-1.3", 1.3, ["aged"]),
+                          ("young-1.3-metabolic", 1.3, []),
+                          ("aged-1.0-metabolic", 1.0, ["aged"]),
+                          ("aged-1.3-metabolic", 1.3, ["aged"])])
+def test_aged_sets_walk_at_their_speed_under_the_aged_condition(name: str, speed: float,
+                                                                 conditions: list[str]) -> None:
+    """experiments/aged_sets.md, aged_fitness.md: re-adapted reflexes walk with the aged
+    muscles (and the metabolic variant's young set with healthy ones)."""
+    sim = Simulation(name, conditions=conditions)
     res = sim.run(15.0, record=True, record_every=20)
     s = summarize(res, sim.biped.body_weight)
     assert not s["fell"] and s["steady_state"]
