@@ -105,6 +105,7 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
     sets in on top (e.g. ``{"aged-1.3": "my-aged.toml"}``)."""
     if fitness not in VARIANTS:
         raise ValueError(f"fitness = {fitness!r} is not one of: {', '.join(VARIANTS)}")
+    label = fitness + (f", with --set {', '.join(sorted(sets))}" if sets else "")
     sets = {**VARIANTS[fitness], **(sets or {})}
     if short:
         duration = min(duration, SHORT_DURATION)
@@ -129,6 +130,7 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
                           + ([] if figures else ["--no-figures"]), out)
         compares[name] = json.loads(text)
     res = {"duration_s": duration, "short": short, "out": str(out), "fitness": fitness,
+           "variant": label,
            "sets": {n: p for n, p, _ in models(sets)},
            "commands": commands(duration, figures, sets),
            "spatiotemporal": {n: {k: metrics[n].get(k) for k, _, _ in SPATIOTEMPORAL}
@@ -206,8 +208,7 @@ def trends_markdown(res: dict) -> str:
     lines.append("")
     lines.append(f"Confirmed: aged-1.0 {c['aged-1.0']}/{t['aged-1.0']}, aged-1.3 "
                  f"{c['aged-1.3']}/{t['aged-1.3']} (bar: >= {res['bar']}/23; thesis 14/23 and "
-                 f"12/23, re-analysis of its code 7/23 and 5/23); {res.get('fitness', 'force')} "
-                 "fitness.")
+                 f"12/23, re-analysis of its code 7/23 and 5/23); sets: {res['variant']}.")
     return "\n".join(lines)
 
 

@@ -2,7 +2,7 @@
 
     python experiments/exo_aged.py [--duration 30] [--out runs/exo_aged]
                                    [--figure experiments/exo_aged.png] [--adapt-trials N]
-                                   [--short]
+                                   [--adapt-effort force|umberger|wang] [--short]
 
 Walks ``aged-1.0`` and ``aged-1.3`` under the ``aged`` condition with the shipped bilateral
 ``exo-ankle`` profile scaled to peak torques 0-30 N m (condition files written into
@@ -77,10 +77,11 @@ def runs(duration: float, torques: tuple[float, ...], out: Path) -> list[dict]:
     return rows
 
 
-def adapt(model: str, peak: float, trials: int, out: Path) -> dict:
+def adapt(model: str, peak: float, trials: int, out: Path, effort: str = "force") -> dict:
     """Re-adapt ``model``'s reflexes under ``aged`` (+ the exo at ``peak`` N m if > 0) with the
-    fitness it was found with (its target speed, force effort, TPE, seed 1, 20-s trials); the
-    0 N m run is the control: the same extra optimisation without the device."""
+    fitness it was found with (its target speed, TPE, seed 1, 20-s trials) and ``effort``
+    (default the force sum it was found with); the 0 N m run is the control: the same extra
+    optimisation without the device."""
     conds = ["aged"] + ([str(out / "conditions" / f"exo-ankle-{peak:g}Nm.toml")] if peak else [])
     name = f"{model}-exo{peak:g}-adapted"
     toml = out / f"{name}.toml"
@@ -88,7 +89,7 @@ def adapt(model: str, peak: float, trials: int, out: Path) -> dict:
            "--storage", f"sqlite:///{out / 'studies' / (name + '.db')}", "--sampler", "tpe",
            "--trials", str(trials), "--workers", "1", "--target-speed", TARGET_SPEED[model],
            "--duration", "20", "--seed", "1", "--params", model, "--space", "table1",
-           "--export", str(toml), "--quiet"]
+           "--effort", effort, "--export", str(toml), "--quiet"]
     for c in conds:
         cmd += ["--condition", c]
     (out / "studies").mkdir(parents=True, exist_ok=True)
@@ -108,8 +109,8 @@ def measure(run_dir: Path) -> dict:
     dev = s.get("device")
     if dev:
         row["device_mean_power_W"] = dev["both"]["mean_power_W"]
-        row["device_work_per_stride_J"] = 0.5 * (dev["r"]["net_work_per_stride_J"]
-                                                 + dev["l"]["net_work_per_stride_J"])
+        per_leg = [dev[leg]["net_work_per_stride_J"] for leg in ("r", "l")]
+        row["device_work_per_stride_J"] = (None if None in per_leg else 0.5 * sum(per_leg))
     if s["fell"]:  # the summary's steady-state figures of a fall are not a gait: keep them out
         for k in ("speed_m_s", "cadence_steps_per_min", "step_length_m", "cot_umberger",
                   "cot_wang"):
@@ -157,6 +158,8 @@ def table_markdown(rows: list[dict]) -> str:
 
 def _value(row: dict, key: str) -> float:
     """A plotted value: NaN where missing (a fall), device quantities 0 without a device."""
+    if row["fell"]:  # the steady-state figures of a fall are no gait's
+        return float("nan")
     if row.get(key) is not None:
         return row[key]
     return 0.0 if key.startswith("device") and row["peak_torque_Nm"] == 0 else float("nan")
@@ -193,6 +196,7 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
                    title_fontsize=8)
     ax = axes[3]
     peak = max(r["peak_torque_Nm"] for r in rows[1:])
+    device_drawn = False
     for model, c in zip(MODELS, ("C0", "C1"), strict=True):
         for r in rows:
             if (r["params"] == model and r["peak_torque_Nm"] in (0.0, peak) and not r["fell"]
@@ -201,9 +205,10 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
                 ls = "-" if r["peak_torque_Nm"] == 0 else "--"
                 ax.plot(pct, m, color=c, ls=ls,
                         label=f"{model}, muscles, exo {r['peak_torque_Nm']:g} N m")
-                if r["peak_torque_Nm"] > 0 and model == MODELS[0]:
+                if r["peak_torque_Nm"] > 0 and not device_drawn:
                     ph, tau = exo_torque_by_phase(out / r["name"])
-                    ax.plot(ph, tau, color="k", ls=":", label="device torque (right leg)")
+                    ax.plot(ph, tau, color="k", ls=":", label=f"device torque ({model}, right)")
+                    device_drawn = True
     ax.set_xlabel("gait cycle [%]")
     ax.set_ylabel("ankle plantarflexion moment [N m]")
     ax.legend(frameon=False, fontsize=7)
@@ -225,6 +230,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--adapt-trials", type=int, default=0,
                    help="also re-adapt each aged set's reflexes to the exo (30 N m) and, as the "
                         "control, without it, with this many optimiser trials (default 0: no)")
+    p.add_argument("--adapt-effort", choices=("force", "umberger", "wang"), default="force",
+                   help="effort term of the re-adaptation (default force, the aged sets' own)")
+    p.add_argument("--replot", action="store_true",
+                   help="only redraw the figure from the results already in OUT")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
@@ -232,12 +241,16 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--adapt-trials must be >= 0")
     duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
     out = Path(a.out).resolve()
+    if a.replot:  # the figure again from OUT/exo_aged.json and the runs in OUT
+        rows = read_json(out / "exo_aged.json")["runs"]
+        print(f"figure: {figure(rows, out, Path(a.figure) if a.figure else out / 'exo_aged.png')}")
+        return 0
     rows = runs(duration, SHORT_TORQUES if a.short else PEAK_TORQUES, out)
     if a.adapt_trials:
         peak = max(SHORT_TORQUES) if a.short else ADAPT_TORQUE
         for model in MODELS:
             for p_ in (0.0, peak):
-                r = adapt(model, p_, a.adapt_trials, out)
+                r = adapt(model, p_, a.adapt_trials, out, a.adapt_effort)
                 r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
                 rows.append(r)
     for r in rows:
@@ -247,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     md = table_markdown(rows)
     (out / "exo_aged.md").write_text(md + "\n")
     res = {"duration_s": duration, "short": a.short, "figure": str(fig), "profile": PROFILE,
-           "adapt_trials": a.adapt_trials,
+           "adapt_trials": a.adapt_trials, "adapt_effort": a.adapt_effort,
            "runs": [{**r, "command": " ".join(r["command"]),
                      **({"optimize_command": " ".join(r["optimize_command"])}
                         if "optimize_command" in r else {})} for r in rows]}

@@ -184,11 +184,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--figure", default=None, help="figure path (default OUT/spasticity.png)")
     p.add_argument("--short", action="store_true",
                    help=f"{SHORT_DURATION:g} s walks, two seeds, two sweep points (CI)")
+    p.add_argument("--replot", action="store_true",
+                   help="only redraw the figure from the results already in OUT")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
     duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
     out = Path(a.out).resolve()
+    if a.replot:  # the figure again from OUT/spasticity.json and the runs in OUT
+        rows = read_json(out / "spasticity.json")["runs"]
+        path = Path(a.figure) if a.figure else out / "spasticity.png"
+        print(f"figure: {figure(rows, out, path)}")
+        return 0
     rows = runs(duration, SHORT_GAINS if a.short else VELOCITY_GAINS,
                 SHORT_SEEDS if a.short else SEEDS, out)
     for r in rows:

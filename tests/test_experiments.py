@@ -65,6 +65,10 @@ def test_spasticity_example_short(tmp_path: Path) -> None:
     text = (out / "conditions" / "spastic-gain-0.4.toml").read_text()
     assert "velocity_gain = 0.4" in text and "k = 1.3" in text
     assert "| spastic-seed0 |" in r.stdout and _png_has_ink(out / "spasticity.png")
+    again = run("spasticity.py", "--out", str(out), "--replot", "--figure",
+                str(tmp_path / "again.png"), cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert _png_has_ink(tmp_path / "again.png")
 
 
 def test_exo_aged_example_short(tmp_path: Path) -> None:
@@ -87,6 +91,10 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
     assert 47.0 <= phase[int(np.nanargmax(tau))] <= 49.0
     assert abs(float(np.nanmax(tau)) - 10.0) < 0.5 and abs(float(np.nanmean(tau[70:]))) < 1e-9
     assert "| aged-1.3-exo10 |" in r.stdout and _png_has_ink(out / "exo_aged.png")
+    again = run("exo_aged.py", "--out", str(out), "--replot", "--figure",
+                str(tmp_path / "again.png"), cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert _png_has_ink(tmp_path / "again.png")
 
 
 def test_aged_fitness_experiment_short(tmp_path: Path) -> None:
