@@ -2,7 +2,8 @@
 
     python experiments/exo_aged.py [--duration 30] [--out runs/exo_aged]
                                    [--figure experiments/exo_aged.png] [--adapt-trials N]
-                                   [--adapt-effort force|umberger|wang] [--short]
+                                   [--adapt-effort force|umberger|wang]
+                                   [--adapt-sampler tpe|cmaes] [--short] [--replot]
 
 Walks ``aged-1.0`` and ``aged-1.3`` under the ``aged`` condition with the shipped bilateral
 ``exo-ankle`` profile scaled to peak torques 0-30 N m (condition files written into
@@ -77,16 +78,18 @@ def runs(duration: float, torques: tuple[float, ...], out: Path) -> list[dict]:
     return rows
 
 
-def adapt(model: str, peak: float, trials: int, out: Path, effort: str = "force") -> dict:
+def adapt(model: str, peak: float, trials: int, out: Path, effort: str = "force",
+          sampler: str = "tpe") -> dict:
     """Re-adapt ``model``'s reflexes under ``aged`` (+ the exo at ``peak`` N m if > 0) with the
-    fitness it was found with (its target speed, TPE, seed 1, 20-s trials) and ``effort``
-    (default the force sum it was found with); the 0 N m run is the control: the same extra
-    optimisation without the device."""
+    fitness it was found with (its target speed, seed 1, 20-s trials), ``effort`` (default the
+    force sum it was found with) and ``sampler`` (default TPE, as it was found; CMA-ES searches
+    around the set); the 0 N m run is the control: the same extra optimisation without the
+    device."""
     conds = ["aged"] + ([str(out / "conditions" / f"exo-ankle-{peak:g}Nm.toml")] if peak else [])
     name = f"{model}-exo{peak:g}-adapted"
     toml = out / f"{name}.toml"
     cmd = ["geyer-gait", "optimize", "--study", name,
-           "--storage", f"sqlite:///{out / 'studies' / (name + '.db')}", "--sampler", "tpe",
+           "--storage", f"sqlite:///{out / 'studies' / (name + '.db')}", "--sampler", sampler,
            "--trials", str(trials), "--workers", "1", "--target-speed", TARGET_SPEED[model],
            "--duration", "20", "--seed", "1", "--params", model, "--space", "table1",
            "--effort", effort, "--export", str(toml), "--quiet"]
@@ -232,6 +235,9 @@ def main(argv: list[str] | None = None) -> int:
                         "control, without it, with this many optimiser trials (default 0: no)")
     p.add_argument("--adapt-effort", choices=("force", "umberger", "wang"), default="force",
                    help="effort term of the re-adaptation (default force, the aged sets' own)")
+    p.add_argument("--adapt-sampler", choices=("tpe", "cmaes"), default="tpe",
+                   help="sampler of the re-adaptation (default tpe, as the aged sets were "
+                        "found; cmaes searches around the set)")
     p.add_argument("--replot", action="store_true",
                    help="only redraw the figure from the results already in OUT")
     a = p.parse_args(argv)
@@ -250,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
         peak = max(SHORT_TORQUES) if a.short else ADAPT_TORQUE
         for model in MODELS:
             for p_ in (0.0, peak):
-                r = adapt(model, p_, a.adapt_trials, out, a.adapt_effort)
+                r = adapt(model, p_, a.adapt_trials, out, a.adapt_effort, a.adapt_sampler)
                 r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
                 rows.append(r)
     for r in rows:
@@ -261,6 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "exo_aged.md").write_text(md + "\n")
     res = {"duration_s": duration, "short": a.short, "figure": str(fig), "profile": PROFILE,
            "adapt_trials": a.adapt_trials, "adapt_effort": a.adapt_effort,
+           "adapt_sampler": a.adapt_sampler,
            "runs": [{**r, "command": " ".join(r["command"]),
                      **({"optimize_command": " ".join(r["optimize_command"])}
                         if "optimize_command" in r else {})} for r in rows]}
