@@ -21,7 +21,6 @@ device over the gait cycle.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import sys
@@ -31,7 +30,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from runner import mean_cycle, read_json, run, simulate_cmd  # noqa: E402
+from runner import (  # noqa: E402
+    GAIT_COLUMNS,
+    example_arguments,
+    markdown_table,
+    mean_cycle,
+    read_json,
+    run,
+    save_figure,
+    simulate_cmd,
+)
 
 MODELS = ("aged-1.0", "aged-1.3")
 YOUNG = "young-1.3"
@@ -43,10 +51,7 @@ TARGET_SPEED = {"aged-1.0": "1.0", "aged-1.3": "1.3"}  # m/s, the aged sets' own
 #: the shipped exo-ankle profile's timing (percent of the stride from heel strike)
 PROFILE = {"peak_time_pct": 48.0, "rise_pct": 20.0, "fall_pct": 7.0, "initial_stride_s": 1.15}
 
-COLUMNS = [("fell", "fell", ""), ("time_alive_s", "time alive [s]", ".1f"),
-           ("speed_m_s", "speed [m/s]", ".3f"),
-           ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
-           ("step_length_m", "step length [m]", ".3f"),
+COLUMNS = [*GAIT_COLUMNS,
            ("cot_umberger", "CoT Umberger [J/(kg m)]", ".2f"),
            ("cot_wang", "CoT Wang [J/(kg m)]", ".2f"),
            ("device_mean_power_W", "device mean power [W]", ".1f"),
@@ -142,23 +147,6 @@ def exo_torque_by_phase(run_dir: Path, side: str = "r", skip_s: float = 5.0
     return np.arange(100) + 0.5, np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
 
-def _fmt(v, f: str) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    return format(v, f)
-
-
-def table_markdown(rows: list[dict]) -> str:
-    lines = ["| run | " + " | ".join(label for _, label, _ in COLUMNS) + " |",
-             "|---" * (len(COLUMNS) + 1) + "|"]
-    for r in rows:
-        lines.append(f"| {r['name']} | "
-                     + " | ".join(_fmt(r.get(k), f) for k, _, f in COLUMNS) + " |")
-    return "\n".join(lines)
-
-
 def _value(row: dict, key: str) -> float:
     """A plotted value: NaN where missing (a fall), device quantities 0 without a device."""
     if row["fell"]:  # the steady-state figures of a fall are no gait's
@@ -217,19 +205,11 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
     ax.legend(frameon=False, fontsize=7)
     fig.suptitle("aged models under `aged` with an ankle exoskeleton (lines: reflexes adapted "
                  "without the device; stars: re-adapted with it)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--duration", type=float, default=30.0, help="walk duration [s] (default 30)")
-    p.add_argument("--out", default="runs/exo_aged", help="output folder")
-    p.add_argument("--figure", default=None, help="figure path (default OUT/exo_aged.png)")
-    p.add_argument("--short", action="store_true",
-                   help=f"{SHORT_DURATION:g} s walks, two torques (CI)")
+    p = example_arguments(__doc__, "exo_aged", f"{SHORT_DURATION:g} s walks, two torques (CI)")
     p.add_argument("--adapt-trials", type=int, default=0,
                    help="also re-adapt each aged set's reflexes to the exo (30 N m) and, as the "
                         "control, without it, with this many optimiser trials (default 0: no)")
@@ -238,8 +218,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--adapt-sampler", choices=("tpe", "cmaes"), default="tpe",
                    help="sampler of the re-adaptation (default tpe, as the aged sets were "
                         "found; cmaes searches around the set)")
-    p.add_argument("--replot", action="store_true",
-                   help="only redraw the figure from the results already in OUT")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
@@ -263,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
         run(r["command"], out)
         r.update(measure(out / r["name"]))
     fig = figure(rows, out, Path(a.figure) if a.figure else out / "exo_aged.png")
-    md = table_markdown(rows)
+    md = markdown_table(rows, COLUMNS)
     (out / "exo_aged.md").write_text(md + "\n")
     res = {"duration_s": duration, "short": a.short, "figure": str(fig), "profile": PROFILE,
            "adapt_trials": a.adapt_trials, "adapt_effort": a.adapt_effort,

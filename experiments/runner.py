@@ -7,6 +7,7 @@ installed; ``simulate_cmd`` builds a ``simulate`` command line.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import os
@@ -68,3 +69,52 @@ def mean_cycle(run_dir: Path, variable: str, side: str = "both") -> tuple[np.nda
     if not pct:
         raise KeyError(f"{variable} ({side}) is not in {run_dir}/cycles.csv")
     return np.array(pct), np.array(mean), np.array(sd)
+
+
+#: (key, label, format) of the gait columns the example tables start with
+GAIT_COLUMNS = [("fell", "fell", ""), ("time_alive_s", "time alive [s]", ".1f"),
+                ("speed_m_s", "speed [m/s]", ".3f"),
+                ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
+                ("step_length_m", "step length [m]", ".3f")]
+
+
+def _cell(value, fmt: str) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return format(value, fmt)
+
+
+def markdown_table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str:
+    """A markdown table, one line per row (its ``name`` first), columns (key, label, format);
+    a missing value is "–", a bool "yes"/"no"."""
+    lines = ["| run | " + " | ".join(label for _, label, _ in columns) + " |",
+             "|---" * (len(columns) + 1) + "|"]
+    for r in rows:
+        lines.append(f"| {r['name']} | "
+                     + " | ".join(_cell(r.get(k), f) for k, _, f in columns) + " |")
+    return "\n".join(lines)
+
+
+def example_arguments(doc: str, name: str, short_help: str) -> argparse.ArgumentParser:
+    """The arguments every example script shares: --duration, --out, --figure, --short,
+    --replot (``name``: the default folder runs/NAME and figure NAME.png)."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
+    p.add_argument("--duration", type=float, default=30.0, help="walk duration [s] (default 30)")
+    p.add_argument("--out", default=f"runs/{name}", help="output folder")
+    p.add_argument("--figure", default=None, help=f"figure path (default OUT/{name}.png)")
+    p.add_argument("--short", action="store_true", help=short_help)
+    p.add_argument("--replot", action="store_true",
+                   help="only redraw the figure from the results already in OUT")
+    return p
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Write a matplotlib figure (110 dpi) and close it."""
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -17,14 +17,22 @@ tuned for healthy muscles, facing spastic ones.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from runner import mean_cycle, read_json, run, simulate_cmd  # noqa: E402
+from runner import (  # noqa: E402
+    GAIT_COLUMNS,
+    example_arguments,
+    markdown_table,
+    mean_cycle,
+    read_json,
+    run,
+    save_figure,
+    simulate_cmd,
+)
 
 PARAMS = "young-1.3"
 SPASTIC = "spastic-plantarflexors"
@@ -35,10 +43,7 @@ SHORT_GAINS = (0.0, 0.4)
 SHORT_SEEDS = (0, 1)
 
 #: (column, label, format) of the result table
-COLUMNS = [("fell", "fell", ""), ("time_alive_s", "time alive [s]", ".1f"),
-           ("speed_m_s", "speed [m/s]", ".3f"),
-           ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
-           ("step_length_m", "step length [m]", ".3f"),
+COLUMNS = [*GAIT_COLUMNS,
            ("ankle_peak_dorsiflexion_stance_deg", "peak stance dorsiflexion [deg]", ".1f"),
            ("ankle_heel_strike_angle_deg", "ankle at heel strike [deg]", ".1f"),
            ("sol_mean_stim", "SOL mean stimulation", ".3f"),
@@ -102,23 +107,6 @@ def measure(run_dir: Path) -> dict:
     return row
 
 
-def _fmt(v, f: str) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    return format(v, f)
-
-
-def table_markdown(rows: list[dict]) -> str:
-    head = "| run | " + " | ".join(label for _, label, _ in COLUMNS) + " |"
-    lines = [head, "|---" * (len(COLUMNS) + 1) + "|"]
-    for r in rows:
-        lines.append(f"| {r['name']} | "
-                     + " | ".join(_fmt(r.get(k), f) for k, _, f in COLUMNS) + " |")
-    return "\n".join(lines)
-
-
 def figure(rows: list[dict], out: Path, path: Path) -> Path:
     import matplotlib
 
@@ -171,21 +159,12 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
     ax2.plot(g, [r["ankle_peak_dorsiflexion_stance_deg"] for r in walked], "s--", color="C3")
     ax2.set_ylabel("peak stance dorsiflexion [deg]", color="C3")
     fig.suptitle(f"{PARAMS}: plantarflexor spasticity vs healthy (reflexes not re-adapted)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--duration", type=float, default=30.0, help="walk duration [s] (default 30)")
-    p.add_argument("--out", default="runs/spasticity", help="output folder")
-    p.add_argument("--figure", default=None, help="figure path (default OUT/spasticity.png)")
-    p.add_argument("--short", action="store_true",
-                   help=f"{SHORT_DURATION:g} s walks, two seeds, two sweep points (CI)")
-    p.add_argument("--replot", action="store_true",
-                   help="only redraw the figure from the results already in OUT")
+    p = example_arguments(__doc__, "spasticity",
+                          f"{SHORT_DURATION:g} s walks, two seeds, two sweep points (CI)")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
@@ -202,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         run(r["command"], out)
         r.update(measure(out / r["name"]))
     fig = figure(rows, out, Path(a.figure) if a.figure else out / "spasticity.png")
-    md = table_markdown(rows)
+    md = markdown_table(rows, COLUMNS)
     (out / "spasticity.md").write_text(md + "\n")
     res = {"params": PARAMS, "duration_s": duration, "short": a.short, "figure": str(fig),
            "runs": [{**r, "command": " ".join(r["command"])} for r in rows]}
