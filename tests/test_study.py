@@ -68,3 +68,16 @@ def test_study_script_short(tmp_path: Path) -> None:
     assert "| speed [m/s] |" in (out / "spatiotemporal.md").read_text()
     assert (out / "spatiotemporal.csv").is_file()
     assert "Confirmed: aged-1.0" in r.stdout and "| cadence [steps/min] |" in r.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--set", "old=aged-1.0"], "--set: unknown run 'old'; allowed: young, aged-1.0, aged-1.3"),
+    (["--set", "aged-1.0"], "--set 'aged-1.0': expected RUN=PARAMS"),
+    (["--fitness", "speed"], "invalid choice: 'speed'")])
+def test_study_script_rejects_bad_sets_before_simulating(tmp_path: Path, args, message) -> None:
+    out = tmp_path / "s"
+    r = subprocess.run([sys.executable, str(EXP / "aged_vs_young.py"), "--out", str(out), *args],
+                       capture_output=True, text=True, cwd=tmp_path,
+                       env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=60)
+    assert r.returncode == 2 and message in r.stderr.strip().splitlines()[-1]
+    assert not out.exists()
