@@ -24,32 +24,27 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import aged_vs_young as avy  # noqa: E402
-from runner import run  # noqa: E402
+from runner import optimize_cmd, run  # noqa: E402
 
 START = "young-1.3"
 #: run name of the study -> (target speed [m/s], conditions)
 TARGETS = {"young": ("1.3", []), "aged-1.0": ("1.0", ["aged"]), "aged-1.3": ("1.3", ["aged"])}
 
 
-def optimize_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: float,
-                 seed_dir: Path) -> list[str]:
+def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: float,
+              seed_dir: Path) -> list[str]:
     speed, conds = TARGETS[name]
-    cmd = ["geyer-gait", "optimize", "--study", f"{name}-{effort}-s{seed}",
-           "--storage", f"sqlite:///{seed_dir / 'studies' / (name + '.db')}",
-           "--sampler", "tpe", "--trials", str(trials), "--workers", "1",
-           "--target-speed", speed, "--duration", f"{trial_duration:g}", "--seed", str(seed),
-           "--params", START, "--space", "table1", "--effort", effort,
-           "--export", str(seed_dir / f"{name}.toml"), "--quiet"]
-    for c in conds:
-        cmd += ["--condition", c]
-    return cmd
+    return optimize_cmd(f"{name}-{effort}-s{seed}", seed_dir / "studies" / f"{name}.db",
+                        sampler="tpe", trials=trials, target_speed=speed,
+                        trial_duration=trial_duration, seed=seed, params=START,
+                        conditions=conds, effort=effort, export=seed_dir / f"{name}.toml")
 
 
 def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: float,
              out: Path, short: bool) -> dict:
     seed_dir = out / f"seed-{seed}"
     (seed_dir / "studies").mkdir(parents=True, exist_ok=True)
-    cmds = {n: optimize_cmd(n, seed, effort, trials, trial_duration, seed_dir) for n in TARGETS}
+    cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir) for n in TARGETS}
     for cmd in cmds.values():
         run(cmd, out)
     sets = {n: str(seed_dir / f"{n}.toml") for n in TARGETS}

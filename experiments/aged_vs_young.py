@@ -110,6 +110,7 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
     if short:
         duration = min(duration, SHORT_DURATION)
     figures = not short
+    nf = [] if figures else ["--no-figures"]
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     summaries, metrics = {}, {}
@@ -122,12 +123,11 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
         summaries[name] = json.loads((run_dir / "summary.json").read_text())
         if summaries[name].get("fell"):
             raise RuntimeError(f"{name} fell at {summaries[name].get('time_alive_s')} s")
-        runner.run(["geyer-gait", "analyze", name] + ([] if figures else ["--no-figures"]), out)
+        runner.run(["geyer-gait", "analyze", name, *nf], out)
         metrics[name] = json.loads((run_dir / "metrics.json").read_text())
     compares = {}
     for name in AGED:
-        text = runner.run(["geyer-gait", "compare", "young", name, "--json"]
-                          + ([] if figures else ["--no-figures"]), out)
+        text = runner.run(["geyer-gait", "compare", "young", name, "--json", *nf], out)
         compares[name] = json.loads(text)
     res = {"duration_s": duration, "short": short, "out": str(out), "fitness": fitness,
            "variant": label,

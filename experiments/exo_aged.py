@@ -35,6 +35,7 @@ from runner import (  # noqa: E402
     example_arguments,
     markdown_table,
     mean_cycle,
+    optimize_cmd,
     read_json,
     run,
     save_figure,
@@ -93,13 +94,9 @@ def adapt(model: str, peak: float, trials: int, out: Path, effort: str = "force"
     conds = ["aged"] + ([str(out / "conditions" / f"exo-ankle-{peak:g}Nm.toml")] if peak else [])
     name = f"{model}-exo{peak:g}-adapted"
     toml = out / f"{name}.toml"
-    cmd = ["geyer-gait", "optimize", "--study", name,
-           "--storage", f"sqlite:///{out / 'studies' / (name + '.db')}", "--sampler", sampler,
-           "--trials", str(trials), "--workers", "1", "--target-speed", TARGET_SPEED[model],
-           "--duration", "20", "--seed", "1", "--params", model, "--space", "table1",
-           "--effort", effort, "--export", str(toml), "--quiet"]
-    for c in conds:
-        cmd += ["--condition", c]
+    cmd = optimize_cmd(name, out / "studies" / f"{name}.db", sampler=sampler, trials=trials,
+                       target_speed=TARGET_SPEED[model], trial_duration=20.0, seed=1,
+                       params=model, conditions=conds, effort=effort, export=toml)
     (out / "studies").mkdir(parents=True, exist_ok=True)
     run(cmd, out)
     return {"name": name, "params": str(toml), "conditions": conds, "peak_torque_Nm": peak,

@@ -53,6 +53,21 @@ def simulate_cmd(out: str, params: str, conditions: list[str], duration: float,
                   "--quiet"]
 
 
+def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target_speed: str,
+                 trial_duration: float, seed: int, params: str, conditions: list[str],
+                 effort: str, export: Path) -> list[str]:
+    """``geyer-gait optimize`` as the experiments run it: one worker (reproducible from the
+    seed), the Table I space, a SQLite file ``storage``, the best set exported to ``export``."""
+    cmd = ["geyer-gait", "optimize", "--study", study, "--storage", f"sqlite:///{storage}",
+           "--sampler", sampler, "--trials", str(trials), "--workers", "1",
+           "--target-speed", target_speed, "--duration", f"{trial_duration:g}",
+           "--seed", str(seed), "--params", params, "--space", "table1", "--effort", effort,
+           "--export", str(export), "--quiet"]
+    for c in conditions:
+        cmd += ["--condition", c]
+    return cmd
+
+
 def read_json(path: Path) -> dict:
     return json.loads(Path(path).read_text())
 
