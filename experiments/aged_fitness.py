@@ -3,11 +3,13 @@ effort term and several optimiser seeds, then score each seed's trio on the 23 t
 
     python experiments/aged_fitness.py [--effort umberger] [--seeds 1 2] [--trials 800]
                                        [--trial-duration 20] [--walk 60]
-                                       [--out runs/aged_fitness] [--short]
+                                       [--limit-penalty W] [--grf-penalty W] [--grf-max BW]
+                                       [--start young-1.3] [--out runs/aged_fitness] [--short]
 
-For each seed: three ``geyer-gait optimize`` studies from ``young-1.3`` (TPE, Table I space,
-one worker, so a study is reproducible from its seed): young at 1.3 m/s healthy, aged at 1.0
-and 1.3 m/s under ``--condition aged``, all with the same ``--effort``; then the
+For each seed: three ``geyer-gait optimize`` studies from ``--start`` (default ``young-1.3``;
+TPE, Table I space, one worker, so a study is reproducible from its seed): young at 1.3 m/s
+healthy, aged at 1.0 and 1.3 m/s under ``--condition aged``, all with the same ``--effort``
+and gait measures (``--limit-penalty``, ``--grf-penalty``: geyer_env.fitness); then the
 aged-versus-young study (``aged_vs_young.run_study``, ``--walk`` s walks) on the exported sets.
 Writes OUT/seed-N/{young,aged-1.0,aged-1.3}.toml, the studies, the study tables, and
 OUT/aged_fitness.{json,md}: confirmed trends, speed, cadence and step length per seed. Studies
@@ -24,7 +26,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import aged_vs_young as avy  # noqa: E402
-from runner import optimize_cmd, run  # noqa: E402
+from runner import optimize_cmd, run_all  # noqa: E402
 
 START = "young-1.3"
 #: run name of the study -> (target speed [m/s], conditions)
@@ -32,21 +34,23 @@ TARGETS = {"young": ("1.3", []), "aged-1.0": ("1.0", ["aged"]), "aged-1.3": ("1.
 
 
 def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: float,
-              seed_dir: Path) -> list[str]:
+              seed_dir: Path, start: str = START, gait_measures: dict | None = None) -> list[str]:
     speed, conds = TARGETS[name]
     return optimize_cmd(f"{name}-{effort}-s{seed}", seed_dir / "studies" / f"{name}.db",
                         sampler="tpe", trials=trials, target_speed=speed,
-                        trial_duration=trial_duration, seed=seed, params=START,
-                        conditions=conds, effort=effort, export=seed_dir / f"{name}.toml")
+                        trial_duration=trial_duration, seed=seed, params=start,
+                        conditions=conds, effort=effort, export=seed_dir / f"{name}.toml",
+                        gait_measures=gait_measures)
 
 
 def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: float,
-             out: Path, short: bool) -> dict:
+             out: Path, short: bool, start: str = START, gait_measures: dict | None = None,
+             parallel: int = 1) -> dict:
     seed_dir = out / f"seed-{seed}"
     (seed_dir / "studies").mkdir(parents=True, exist_ok=True)
-    cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir) for n in TARGETS}
-    for cmd in cmds.values():
-        run(cmd, out)
+    cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir, start,
+                         gait_measures) for n in TARGETS}
+    run_all(list(cmds.values()), out, parallel)
     sets = {n: str(seed_dir / f"{n}.toml") for n in TARGETS}
     try:
         res = avy.run_study(walk, seed_dir / "study", short=short, verbose=False, sets=sets)
@@ -92,17 +96,32 @@ def main(argv: list[str] | None = None) -> int:
                    help="walk of the aged-versus-young comparison [s] (default 60)")
     p.add_argument("--out", default="runs/aged_fitness", help="output folder")
     p.add_argument("--short", action="store_true", help="study in short mode (10 s, no figures)")
+    p.add_argument("--start", default=START, help=f"start set of all studies (default {START})")
+    p.add_argument("--limit-penalty", type=float, default=0.0, metavar="W",
+                   help="fitness knee-limit measure weight (default 0: off)")
+    p.add_argument("--grf-penalty", type=float, default=0.0, metavar="W",
+                   help="fitness GRF measure weight (default 0: off)")
+    p.add_argument("--grf-max", type=float, default=1.5, metavar="BW",
+                   help="GRF threshold of --grf-penalty [body weights] (default 1.5)")
+    p.add_argument("--parallel", type=int, default=1,
+                   help="studies run at the same time (default 1; each uses one core)")
     a = p.parse_args(argv)
-    if a.trials < 1 or a.trial_duration <= 0 or a.walk <= 0:
-        p.error("--trials must be >= 1, --trial-duration and --walk > 0")
+    if a.trials < 1 or a.trial_duration <= 0 or a.walk <= 0 or not 1 <= a.parallel <= 3:
+        p.error("--trials must be >= 1, --trial-duration and --walk > 0, --parallel 1..3")
+    measures = {}
+    if a.limit_penalty:
+        measures["--limit-penalty"] = a.limit_penalty
+    if a.grf_penalty:
+        measures.update({"--grf-penalty": a.grf_penalty, "--grf-max": a.grf_max})
     out = Path(a.out).resolve()
-    rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short)
-            for s in a.seeds]
+    rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short, a.start,
+                     measures, a.parallel) for s in a.seeds]
     md = markdown(rows, a.effort)
     (out / "aged_fitness.md").write_text(md + "\n")
     (out / "aged_fitness.json").write_text(json.dumps(
         {"effort": a.effort, "trials": a.trials, "trial_duration_s": a.trial_duration,
-         "walk_s": a.walk, "short": a.short, "start": START, "seeds": rows}, indent=2) + "\n")
+         "walk_s": a.walk, "short": a.short, "start": a.start,
+         "gait_measures": measures, "seeds": rows}, indent=2) + "\n")
     print(md)
     return 0
 

@@ -41,6 +41,18 @@ def run(cmd: list[str], cwd: Path) -> str:
     return r.stdout
 
 
+def run_all(cmds: list[list[str]], cwd: Path, parallel: int = 1) -> list[str]:
+    """:func:`run` each command, ``parallel`` at a time (separate processes); their stdouts in
+    order, or raise with the first failure once all have finished."""
+    if parallel <= 1:
+        return [run(c, cwd) for c in cmds]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=parallel) as pool:
+        futures = [pool.submit(run, c, cwd) for c in cmds]
+        return [f.result() for f in futures]
+
+
 def simulate_cmd(out: str, params: str, conditions: list[str], duration: float,
                  record_hz: int = 500, seed: int | None = None) -> list[str]:
     """``geyer-gait simulate`` of ``params`` under ``conditions`` into folder ``out``."""
@@ -55,9 +67,11 @@ def simulate_cmd(out: str, params: str, conditions: list[str], duration: float,
 
 def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target_speed: str,
                  trial_duration: float, seed: int, params: str, conditions: list[str],
-                 effort: str, export: Path) -> list[str]:
+                 effort: str, export: Path, gait_measures: dict | None = None) -> list[str]:
     """``geyer-gait optimize`` as the experiments run it: one worker (reproducible from the
-    seed), the Table I space, a SQLite file ``storage``, the best set exported to ``export``."""
+    seed), the Table I space, a SQLite file ``storage``, the best set exported to ``export``.
+    ``gait_measures``: {flag: value} of the fitness' optional gait measures, e.g.
+    {"--limit-penalty": 2.0}."""
     cmd = ["geyer-gait", "optimize", "--study", study, "--storage", f"sqlite:///{storage}",
            "--sampler", sampler, "--trials", str(trials), "--workers", "1",
            "--target-speed", target_speed, "--duration", f"{trial_duration:g}",
@@ -65,6 +79,8 @@ def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target
            "--export", str(export), "--quiet"]
     for c in conditions:
         cmd += ["--condition", c]
+    for flag, value in (gait_measures or {}).items():
+        cmd += [flag, f"{value:g}"]
     return cmd
 
 

@@ -11,7 +11,11 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from geyer_env.cliargs import positive  # noqa: E402 (after MUJOCO_GL)
+from geyer_env.cliargs import (  # noqa: E402 (after MUJOCO_GL)
+    add_gait_measure_args,
+    gait_measure_kwargs,
+    positive,
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -46,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "file); repeat to combine")
     s.add_argument("--effort", choices=("force", "umberger", "wang"), default="force",
                    help="effort term of the fitness (default force)")
+    add_gait_measure_args(s)
     s.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
                    help="ground contact: MuJoCo's soft contact (default) or Geyer's own law "
                         "(needs --timestep <= 2e-05; that is its default)")
@@ -92,6 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--effort", choices=("force", "umberger", "wang"), default="force",
                    help="effort term of the fitness: the thesis' muscle-force sum (default) or "
                         "a metabolic model, Umberger 2003 / Wang 2012, as cost of transport")
+    add_gait_measure_args(o)
     o.add_argument("--no-cutoffs", action="store_true",
                    help="run every trial to the end (default: the thesis' early cut-offs: "
                         "posture, hip window, foot angles, behind the best trial)")
@@ -121,7 +127,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     params = pr.load(args.params)
     conditions = cn.resolve(args.condition)
-    task = Task(target_speed=args.target_speed, duration=args.duration, effort=args.effort)
+    task = Task(target_speed=args.target_speed, duration=args.duration, effort=args.effort,
+                **gait_measure_kwargs(args))
     sim = Simulation(params, timestep=args.timestep, task=task, contact=args.contact,
                      conditions=conditions, seed=args.seed)
     dt = sim.dt
@@ -161,6 +168,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "timestep_s": dt,
         "contact": args.contact,
         "effort": args.effort,
+        "gait_measures": {"w_limit": task.w_limit, "w_grf": task.w_grf,
+                          "grf_max_bw": task.grf_max},
         "target_speed_m_s": args.target_speed,
         "record_hz": 1.0 / (every * dt),
         "model_version": MODEL_VERSION,
@@ -215,7 +224,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                             params=args.params, space=args.space, seed=args.seed,
                             export=args.export, heartbeat=args.heartbeat, quiet=args.quiet,
                             cutoffs=not args.no_cutoffs, effort=args.effort,
-                            conditions=tuple(args.condition or ())))
+                            conditions=tuple(args.condition or ()),
+                            **gait_measure_kwargs(args)))
     except KeyboardInterrupt:
         print("geyer-gait optimize: interrupted; run the same command again to continue",
               file=sys.stderr)

@@ -19,3 +19,21 @@ def positive(name: str):
         return x
 
     return parse
+
+
+def add_gait_measure_args(p: argparse.ArgumentParser) -> None:
+    """--limit-penalty, --grf-penalty, --grf-max: the optional gait measures of the fitness
+    (geyer_env.fitness), off by default."""
+    p.add_argument("--limit-penalty", type=float, default=0.0, metavar="W",
+                   help="weight of the knee-limit measure: mean soft-limit moment of the knees "
+                        "in body-weight-metres (SCONE's DofLimits on the knee; default 0: off)")
+    p.add_argument("--grf-penalty", type=float, default=0.0, metavar="W",
+                   help="weight of the vertical ground reaction force above --grf-max (SCONE's "
+                        "ReactionForceMeasure; default 0: off)")
+    p.add_argument("--grf-max", type=float, default=1.5, metavar="BW",
+                   help="GRF threshold of --grf-penalty in body weights (default 1.5)")
+
+
+def gait_measure_kwargs(args: argparse.Namespace) -> dict:
+    """The Task fields of the gait-measure flags."""
+    return {"w_limit": args.limit_penalty, "w_grf": args.grf_penalty, "grf_max": args.grf_max}

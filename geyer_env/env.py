@@ -13,7 +13,7 @@ Observation
 Reward
     :func:`geyer_env.fitness.step_reward`; the episode return is the gait fitness (100 is the
     unreachable best). ``info`` carries the terms by name (``reward_alive``,
-    ``penalty_speed``, ``penalty_effort``) and the gait state.
+    ``penalty_speed``, ``penalty_effort``, ``penalty_gait``) and the gait state.
 Termination
     A fall: hip below 0.6 m, trunk pitch beyond 1 rad, a contact point deeper than 0.1 m, or a
     non-finite state; ``info["fall_reason"]`` names it. Truncation after
@@ -52,7 +52,8 @@ class WalkerEnv(gym.Env):
                  max_episode_seconds: float = 10.0, timestep: float | None = None,
                  w_speed: float = 0.3, w_effort: float = 0.2, render_mode: str | None = None,
                  width: int = 640, height: int = 480, contact: str = "mujoco",
-                 cutoffs: Cutoffs = OFF, conditions: object = None, seed: int = 0) -> None:
+                 cutoffs: Cutoffs = OFF, conditions: object = None, seed: int = 0,
+                 w_limit: float = 0.0, w_grf: float = 0.0, grf_max: float = 1.5) -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
@@ -63,7 +64,8 @@ class WalkerEnv(gym.Env):
             raise ConfigError(f"render size {width}x{height} is outside 16..1280 x 16..720 "
                               "(the model's offscreen buffer)")
         self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
-                         w_speed=w_speed, w_effort=w_effort)
+                         w_speed=w_speed, w_effort=w_effort, w_limit=w_limit, w_grf=w_grf,
+                         grf_max=grf_max)
         self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact,
                               cutoffs=cutoffs, conditions=conditions, seed=seed)
         self.render_mode = render_mode
@@ -124,7 +126,7 @@ class WalkerEnv(gym.Env):
         self._steps = 0
         self._sense()
         self._needs_reset = False
-        return self.sim.obs.copy(), self._info(reward_terms=(0.0, 0.0, 0.0))
+        return self.sim.obs.copy(), self._info(reward_terms=(0.0, 0.0, 0.0, 0.0))
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
@@ -146,7 +148,8 @@ class WalkerEnv(gym.Env):
         kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos, d.xfrc_applied,
                          b.index)
         reward = float(s.aux[kn.A_REWARD])
-        terms = (s.aux[kn.A_R_ALIVE], s.aux[kn.A_R_SPEED], s.aux[kn.A_R_EFFORT])
+        terms = (s.aux[kn.A_R_ALIVE], s.aux[kn.A_R_SPEED], s.aux[kn.A_R_EFFORT],
+                 s.aux[kn.A_R_GAIT])
         mujoco.mj_step2(s.model, d)
         self._steps += 1
         self._sense()
@@ -156,7 +159,7 @@ class WalkerEnv(gym.Env):
         truncated = (not terminated) and self._steps >= self.max_steps
         return s.obs.copy(), reward, terminated, truncated, self._info(terms)
 
-    def _info(self, reward_terms: tuple[float, float, float]) -> dict[str, Any]:
+    def _info(self, reward_terms: tuple[float, ...]) -> dict[str, Any]:
         aux = self.sim.aux
         contact = (bool(aux[kn.A_CONTACT]), bool(aux[kn.A_CONTACT + 1]))
         return {
@@ -164,6 +167,7 @@ class WalkerEnv(gym.Env):
             "reward_alive": float(reward_terms[0]),
             "penalty_speed": float(reward_terms[1]),
             "penalty_effort": float(reward_terms[2]),
+            "penalty_gait": float(reward_terms[3]),
             "stance_r": contact[0],
             "stance_l": contact[1],
             "double_support": contact[0] and contact[1],

@@ -4,12 +4,22 @@ Following the thesis (section 3.2.1), the fitness rewards time alive and penalis
 to the target speed and the muscle effort; 100 is the unreachable best (alive for the whole
 episode, at exactly the target speed, with no muscle force):
 
-    r_k = 100 * dt / T * (1 - w_speed * min(((v - v_target) / v_target)^2, 1) - w_effort * e)
+    r_k = 100 * dt / T * (1 - w_speed * min(((v - v_target) / v_target)^2, 1) - w_effort * e
+                         - w_limit * lam - w_grf * gam)
 
 with v the forward velocity of the hip [m/s], T the episode duration [s] and e the effort: by
 default the mean normalised muscle force sum_m F_m / F_max,m / 14 (the thesis' "sum of muscle
 forces" proxy), or a metabolic rate over m g v_target (Task.effort).
 The weights keep survival worth more than both penalties together.
+
+Two optional gait measures after SCONE's gait optimisations (its ``DofLimits`` measure on the
+knee's limit force and its ``ReactionForceMeasure`` with max 1.5 BW), both off by default (the
+thesis' fitness):
+
+* ``lam`` = (|tau_lim,knee,r| + |tau_lim,knee,l|) / 2 / (m g * 1 m): the mean soft-knee-limit
+  moment of the two knees in body-weight-metres (15 N m on an 80 kg walker is 0.019);
+* ``gam`` = (max(0, F_z,r / (m g) - grf_max) + max(0, F_z,l / (m g) - grf_max)) / 2: the mean
+  vertical ground reaction force above ``grf_max`` body weights.
 """
 
 from __future__ import annotations
@@ -20,8 +30,8 @@ import numpy as np
 from numba import njit
 
 # Layout of the task vector handed to the kernel.
-T_TARGET_SPEED, T_DURATION, T_W_SPEED, T_W_EFFORT, T_EFFORT_KIND, T_POWER_NORM, T_BODY_MASS = \
-    range(7)
+(T_TARGET_SPEED, T_DURATION, T_W_SPEED, T_W_EFFORT, T_EFFORT_KIND, T_POWER_NORM, T_BODY_MASS,
+ T_W_LIMIT, T_W_GRF, T_GRF_MAX, T_BODY_WEIGHT) = range(11)
 #: Effort terms: the thesis' muscle-force proxy, or a metabolic model (geyer_env.metabolics).
 EFFORTS = ("force", "umberger", "wang")
 
@@ -33,6 +43,8 @@ class Task:
     ``effort``: "force" (mean F_MTU/F_max over the 14 muscles, the thesis' proxy) or a
     metabolic rate, "umberger" (2003) or "wang" (2012), made dimensionless as
     E_dot / (m g v_target), a cost of transport per step.
+    ``w_limit``: weight of the knee-limit measure; ``w_grf``: weight of the vertical GRF above
+    ``grf_max`` [body weights] (module docstring); 0 switches a measure off.
     """
 
     target_speed: float = 1.3   # m/s
@@ -40,22 +52,50 @@ class Task:
     w_speed: float = 0.3
     w_effort: float = 0.2
     effort: str = "force"
+    w_limit: float = 0.0
+    w_grf: float = 0.0
+    grf_max: float = 1.5        # body weights
 
     def __post_init__(self) -> None:
-        if self.effort not in EFFORTS:
-            from geyer_env.errors import ConfigError
+        from geyer_env.errors import ConfigError
 
+        if self.effort not in EFFORTS:
             raise ConfigError(f"effort = {self.effort!r} is not one of: {', '.join(EFFORTS)}")
+        for name, lo, hi in (("w_limit", 0.0, 100.0), ("w_grf", 0.0, 100.0),
+                             ("grf_max", 0.5, 10.0)):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and lo <= v <= hi):
+                raise ConfigError(f"{name} = {v} is outside its allowed range [{lo:g}, {hi:g}]")
 
     def vector(self, body_mass: float = 80.0, g: float = 9.81) -> np.ndarray:
         return np.array([self.target_speed, self.duration, self.w_speed, self.w_effort,
                          float(EFFORTS.index(self.effort)),
-                         body_mass * g * self.target_speed, body_mass])
+                         body_mass * g * self.target_speed, body_mass,
+                         self.w_limit, self.w_grf, self.grf_max, body_mass * g])
 
 
 @njit(cache=True)
-def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray) -> tuple:
-    """Reward of one step and its terms (alive, speed penalty, effort penalty)."""
+def gait_measures(tau_limit_knee_r: float, tau_limit_knee_l: float, fz_r: float, fz_l: float,
+                  task: np.ndarray) -> tuple:
+    """(lam, gam) of one step: knee-limit moment [BW m] and GRF excess [BW] (module docstring).
+
+    ``tau_limit_knee_*`` [N m] either sign; ``fz_*`` the vertical force of the floor on each
+    foot [N], upward positive."""
+    bw = task[T_BODY_WEIGHT]
+    lam = 0.5 * (abs(tau_limit_knee_r) + abs(tau_limit_knee_l)) / bw
+    gam = 0.0
+    for fz in (fz_r, fz_l):
+        x = fz / bw - task[T_GRF_MAX]
+        if x > 0.0:
+            gam += 0.5 * x
+    return lam, gam
+
+
+@njit(cache=True)
+def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
+                lam: float = 0.0, gam: float = 0.0) -> tuple:
+    """Reward of one step and its terms (alive, speed penalty, effort penalty, gait-measure
+    penalty); ``lam``, ``gam`` from :func:`gait_measures`."""
     scale = 100.0 * dt / task[T_DURATION]
     err = (v_forward - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
     pen = err * err
@@ -63,4 +103,5 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray) ->
         pen = 1.0
     speed = scale * task[T_W_SPEED] * pen
     eff = scale * task[T_W_EFFORT] * effort
-    return scale - speed - eff, scale, speed, eff
+    gait = scale * (task[T_W_LIMIT] * lam + task[T_W_GRF] * gam)
+    return scale - speed - eff - gait, scale, speed, eff, gait

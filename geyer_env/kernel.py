@@ -34,7 +34,7 @@ from geyer_env.controllers.reflex import (
     G_TRAILING,
     reflex_step,
 )
-from geyer_env.fitness import T_BODY_MASS, T_EFFORT_KIND, T_POWER_NORM, step_reward
+from geyer_env.fitness import T_BODY_MASS, T_EFFORT_KIND, T_POWER_NORM, gait_measures, step_reward
 from geyer_env.joint_limits import soft_limit_torque
 from geyer_env.metabolics import BASAL_UMBERGER, BASAL_WANG, muscle_rates
 from geyer_env.model import I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
@@ -72,7 +72,8 @@ A_W_EXO = 150     # 2 device work per leg since the start [J]
 A_W_EXO_POS = 152  # 2 positive device work per leg since the start [J]
 A_PHASE = 154     # 2 gait phase per leg [% stride] as the device sees it (-1: none yet)
 A_PUSH = 156      # horizontal external force on the HAT [N]
-N_AUX = 157
+A_R_GAIT = 157    # penalty of the optional gait measures (fitness.gait_measures) this step
+N_AUX = 158
 
 FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration",
                 "cutoff_posture", "cutoff_hip_window", "cutoff_touchdown_angle",
@@ -377,7 +378,11 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         effort = e_umb / task[T_POWER_NORM]
     else:
         effort = e_wang / task[T_POWER_NORM]
-    r, alive, speed, effort = step_reward(aux[A_HIP + 2], effort, dt, task)
+    lam, gam = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
+                             aux[A_GRF + 1] + aux[A_GRF + 3], aux[A_GRF + 5] + aux[A_GRF + 7],
+                             task)
+    r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam)
+    aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r
     aux[A_R_ALIVE] = alive
     aux[A_R_SPEED] = speed

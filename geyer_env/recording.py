@@ -39,4 +39,5 @@ def aux_names() -> list[str]:
     out += [f"work_exo_positive_{leg}_J" for leg in LEGS]
     out += [f"gait_phase_{leg}_pct" for leg in LEGS]
     out += ["push_force_N"]
+    out += ["penalty_gait"]
     return out

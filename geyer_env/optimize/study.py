@@ -78,6 +78,9 @@ class Config:
     cutoffs: bool = True
     effort: str = "force"
     conditions: tuple[str, ...] = ()
+    w_limit: float = 0.0     # fitness gait measures (geyer_env.fitness)
+    w_grf: float = 0.0
+    grf_max: float = 1.5
 
 
 # --------------------------------------------------------------------------- storage
@@ -436,6 +439,10 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
 # --------------------------------------------------------------------------- the command
 
 
+#: study attribute -> Task field of the gait measures
+_TASK_FIELD = {"w_limit": "w_limit", "w_grf": "w_grf", "grf_max_bw": "grf_max"}
+
+
 def _cutoffs(cfg: Config) -> co.Cutoffs:
     """The early cut-off rules of a study: the thesis' rules, or none (``--no-cutoffs``)."""
     return co.Cutoffs() if cfg.cutoffs else co.OFF
@@ -446,7 +453,8 @@ def _task(cfg: Config) -> Task:
         raise ConfigError(f"--target-speed {cfg.target_speed:g} m/s is outside (0, 5]")
     if not (0.0 < cfg.duration <= 3600.0):
         raise ConfigError(f"--duration {cfg.duration:g} s is outside (0, 3600]")
-    return Task(target_speed=cfg.target_speed, duration=cfg.duration, effort=cfg.effort)
+    return Task(target_speed=cfg.target_speed, duration=cfg.duration, effort=cfg.effort,
+                w_limit=cfg.w_limit, w_grf=cfg.w_grf, grf_max=cfg.grf_max)
 
 
 def _check_config(cfg: Config) -> None:
@@ -496,6 +504,13 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         raise ConfigError(f"study '{study.study_name}' was created with --effort "
                           f"{a.get('effort', 'force')}; got {task.effort} (its trial values "
                           "would not be comparable)")
+    for key, now, flag in (("w_limit", task.w_limit, "--limit-penalty"),
+                           ("w_grf", task.w_grf, "--grf-penalty"),
+                           ("grf_max_bw", task.grf_max, "--grf-max")):
+        was = float(a.get(key, Task.__dataclass_fields__[_TASK_FIELD[key]].default))
+        if was != float(now):
+            raise ConfigError(f"study '{study.study_name}' was created with {flag} {was:g}; "
+                              f"got {now:g} (its trial values would not be comparable)")
     if "start_reflex" in a and (a["start_reflex"] != start.reflex
                                 or a.get("start_options") != start.options):
         raise ConfigError(f"study '{study.study_name}' started from the set "
@@ -517,6 +532,7 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
     attrs = {
         "target_speed_m_s": task.target_speed, "duration_s": task.duration,
         "w_speed": task.w_speed, "w_effort": task.w_effort, "effort": task.effort,
+        "w_limit": task.w_limit, "w_grf": task.w_grf, "grf_max_bw": task.grf_max,
         "params": start.name, "params_source": start.source,
         "start_reflex": start.reflex, "start_options": start.options,
         "seed": cfg.seed, "model_version": MODEL_VERSION, "versions": package_versions(),
@@ -585,7 +601,7 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                                                   "options": start.options},
                 start_name=start.name,
                 task=(task.target_speed, task.duration, task.w_speed, task.w_effort,
-                      task.effort),
+                      task.effort, task.w_limit, task.w_grf, task.grf_max),
                 cutoffs=_cutoffs(cfg).to_dict(), conditions=conditions.records(),
                 condition_seed=int(study.user_attrs.get("condition_seed", cfg.seed)))
     c = counts(study)

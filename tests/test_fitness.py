@@ -1,0 +1,105 @@
+"""The fitness' optional gait measures (geyer_env.fitness): the knee-limit moment and the
+vertical ground reaction force above a threshold, scored on real walks of the real model."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import optuna
+import pytest
+
+from geyer_env.cutoffs import Cutoffs
+from geyer_env.errors import ConfigError
+from geyer_env.fitness import Task
+from geyer_env.simulation import Simulation
+
+REPO = Path(__file__).resolve().parent.parent
+DUR = 2.0
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    return subprocess.run([sys.executable, "-m", "geyer_env.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, env=env, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def walks():
+    """young-1.3 for 2 s scored without and with the gait measures (same motion)."""
+    off = Simulation("young-1.3", task=Task(duration=DUR))
+    on = Simulation("young-1.3", task=Task(duration=DUR, w_limit=2.0, w_grf=3.0, grf_max=1.2))
+    return off, off.run(DUR, record=True), on, on.run(DUR, record=True)
+
+
+def test_gait_penalty_of_each_step_is_the_knee_limit_moment_and_grf_excess(walks):
+    _, _, sim, res = walks
+    bw = sim.biped.body_weight
+    lam = 0.5 * (np.abs(res.column("tau_limit_knee_r_Nm"))
+                 + np.abs(res.column("tau_limit_knee_l_Nm"))) / bw
+    fz = {s: res.column(f"grf_heel_{s}_z_N") + res.column(f"grf_ball_{s}_z_N") for s in "rl"}
+    gam = 0.5 * sum(np.clip(fz[s] / bw - 1.2, 0.0, None) for s in "rl")
+    scale = 100.0 * sim.dt / DUR
+    expected = scale * (2.0 * lam + 3.0 * gam)
+    got = res.column("penalty_gait")
+    assert got == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    # both measures act in this walk (the knee reaches its soft limit at the end of swing,
+    # heel strike loads a foot with more than 1.2 body weights) and vanish between
+    assert (lam > 0).any() and (gam > 0).any() and (got == 0).any()
+    # reward = alive - speed - effort - gait, every step
+    assert res.column("reward") == pytest.approx(
+        res.column("reward_alive") - res.column("penalty_speed") - res.column("penalty_effort")
+        - got, rel=1e-12, abs=1e-15)
+
+
+def test_gait_measures_score_the_walk_without_changing_it(walks):
+    _, off, _, on = walks
+    q = [i for i, c in enumerate(off.columns) if c.startswith("qpos_")]
+    assert np.array_equal(off.records[:, q], on.records[:, q])
+    assert not off.column("penalty_gait").any()
+    penalty = on.column("penalty_gait").sum()
+    assert penalty > 0.1
+    assert on.episode_return == pytest.approx(off.episode_return - penalty, abs=1e-9)
+
+
+@pytest.mark.parametrize("field, value", [("w_limit", -1.0), ("w_grf", float("nan")),
+                                          ("grf_max", 0.0), ("w_limit", 1e3)])
+def test_out_of_range_gait_measure_weights_are_refused_by_name(field, value):
+    with pytest.raises(ConfigError, match=rf"{field} = .* outside its allowed range \["):
+        Task(**{field: value})
+
+
+def test_simulate_records_its_gait_measures_in_the_summary(tmp_path):
+    r = cli("simulate", "--params", "young-1.3", "--duration", "1", "--limit-penalty", "2",
+            "--grf-penalty", "1", "--grf-max", "1.3", "--out", "walk", "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "walk" / "summary.json").read_text())
+    assert s["gait_measures"] == {"w_limit": 2.0, "w_grf": 1.0, "grf_max_bw": 1.3}
+    r = cli("simulate", "--params", "young-1.3", "--duration", "1", "--grf-max", "0.1",
+            "--out", "bad", "--quiet", cwd=tmp_path)
+    assert r.returncode != 0 and "grf_max" in r.stderr and "[0.5, 10]" in r.stderr
+
+
+def test_a_study_scores_trials_with_its_gait_measures_and_keeps_them(tmp_path):
+    args = ["optimize", "--study", "gm", "--sampler", "random", "--trials", "1",
+            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3", "--quiet"]
+    r = cli(*args, "--limit-penalty", "2", "--grf-penalty", "1", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    storage = f"sqlite:///{tmp_path / 'runs' / 'studies' / 'gm.db'}"
+    study = optuna.load_study(study_name="gm", storage=storage)
+    assert (study.user_attrs["w_limit"], study.user_attrs["w_grf"],
+            study.user_attrs["grf_max_bw"]) == (2.0, 1.0, 1.5)
+    task = Task(target_speed=1.3, duration=1.0, w_limit=2.0, w_grf=1.0)
+    ref = Simulation("young-1.3", task=task, cutoffs=Cutoffs()).run(1.0)
+    plain = Simulation("young-1.3", task=Task(target_speed=1.3, duration=1.0),
+                       cutoffs=Cutoffs()).run(1.0)
+    assert study.trials[0].value == ref.episode_return < plain.episode_return
+    # resuming with another weight would mix incomparable values: refused, nothing lost
+    r = cli(*args[:6], "2", *args[7:], "--limit-penalty", "1", "--grf-penalty", "1",
+            cwd=tmp_path)
+    assert r.returncode == 2 and "--limit-penalty" in r.stderr
+    assert len(optuna.load_study(study_name="gm", storage=storage).trials) == 1
