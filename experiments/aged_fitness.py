@@ -31,29 +31,50 @@ from runner import optimize_cmd, run_all  # noqa: E402
 START = "young-1.3"
 #: run name of the study -> (target speed [m/s], conditions)
 TARGETS = {"young": ("1.3", []), "aged-1.0": ("1.0", ["aged"]), "aged-1.3": ("1.3", ["aged"])}
+AGED_RUNS = ("aged-1.0", "aged-1.3")
+
+
+#: how the aged models are re-adapted: "global" (TPE over the space from --start, like the
+#: young one) or "local" (CMA-ES from the young set of the same seed: the aged reflexes adapt
+#: to the aged muscles near the young gait)
+READAPT = ("global", "local")
 
 
 def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: float,
-              seed_dir: Path, start: str = START, gait_measures: dict | None = None) -> list[str]:
+              seed_dir: Path, start: str = START, gait_measures: dict | None = None,
+              sampler: str = "tpe", tag: str = "") -> list[str]:
     speed, conds = TARGETS[name]
-    return optimize_cmd(f"{name}-{effort}-s{seed}", seed_dir / "studies" / f"{name}.db",
-                        sampler="tpe", trials=trials, target_speed=speed,
+    return optimize_cmd(f"{name}{tag}-{effort}-s{seed}", seed_dir / "studies" / f"{name}{tag}.db",
+                        sampler=sampler, trials=trials, target_speed=speed,
                         trial_duration=trial_duration, seed=seed, params=start,
-                        conditions=conds, effort=effort, export=seed_dir / f"{name}.toml",
+                        conditions=conds, effort=effort, export=seed_dir / f"{name}{tag}.toml",
                         gait_measures=gait_measures)
 
 
 def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: float,
              out: Path, short: bool, start: str = START, gait_measures: dict | None = None,
-             parallel: int = 1) -> dict:
+             parallel: int = 1, readapt: str = "global", aged_trials: int | None = None) -> dict:
     seed_dir = out / f"seed-{seed}"
     (seed_dir / "studies").mkdir(parents=True, exist_ok=True)
-    cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir, start,
-                         gait_measures) for n in TARGETS}
-    run_all(list(cmds.values()), out, parallel)
-    sets = {n: str(seed_dir / f"{n}.toml") for n in TARGETS}
+    if readapt == "global":
+        cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir, start,
+                             gait_measures) for n in TARGETS}
+        run_all(list(cmds.values()), out, parallel)
+        sets = {n: str(seed_dir / f"{n}.toml") for n in TARGETS}
+        study_dir = seed_dir / "study"
+    else:  # the young study first, then both aged ones from its best set
+        cmds = {"young": study_cmd("young", seed, effort, trials, trial_duration, seed_dir,
+                                   start, gait_measures)}
+        run_all(list(cmds.values()), out)
+        young = str(seed_dir / "young.toml")
+        for n in AGED_RUNS:
+            cmds[n] = study_cmd(n, seed, effort, aged_trials or trials, trial_duration,
+                                seed_dir, young, gait_measures, sampler="cmaes", tag="-local")
+        run_all([cmds[n] for n in AGED_RUNS], out, parallel)
+        sets = {"young": young, **{n: str(seed_dir / f"{n}-local.toml") for n in AGED_RUNS}}
+        study_dir = seed_dir / "study-local"
     try:
-        res = avy.run_study(walk, seed_dir / "study", short=short, verbose=False, sets=sets)
+        res = avy.run_study(walk, study_dir, short=short, verbose=False, sets=sets)
     except RuntimeError as e:  # a re-adapted set that falls in the long walk: reported
         return {"seed": seed, "error": str(e).splitlines()[-1],
                 "optimize_commands": {n: " ".join(c) for n, c in cmds.items()}}
@@ -103,6 +124,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="fitness GRF measure weight (default 0: off)")
     p.add_argument("--grf-max", type=float, default=1.5, metavar="BW",
                    help="GRF threshold of --grf-penalty [body weights] (default 1.5)")
+    p.add_argument("--readapt", choices=READAPT, default="global",
+                   help="global: all three by TPE from --start (default); local: the aged ones "
+                        "by CMA-ES from the young set of the same seed")
+    p.add_argument("--aged-trials", type=int, default=None,
+                   help="trials of the aged studies with --readapt local (default --trials)")
     p.add_argument("--parallel", type=int, default=1,
                    help="studies run at the same time (default 1; each uses one core)")
     a = p.parse_args(argv)
@@ -115,13 +141,15 @@ def main(argv: list[str] | None = None) -> int:
         measures.update({"--grf-penalty": a.grf_penalty, "--grf-max": a.grf_max})
     out = Path(a.out).resolve()
     rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short, a.start,
-                     measures, a.parallel) for s in a.seeds]
+                     measures, a.parallel, a.readapt, a.aged_trials) for s in a.seeds]
     md = markdown(rows, a.effort)
-    (out / "aged_fitness.md").write_text(md + "\n")
-    (out / "aged_fitness.json").write_text(json.dumps(
+    tag = "" if a.readapt == "global" else "_local"
+    (out / f"aged_fitness{tag}.md").write_text(md + "\n")
+    (out / f"aged_fitness{tag}.json").write_text(json.dumps(
         {"effort": a.effort, "trials": a.trials, "trial_duration_s": a.trial_duration,
-         "walk_s": a.walk, "short": a.short, "start": a.start,
-         "gait_measures": measures, "seeds": rows}, indent=2) + "\n")
+         "walk_s": a.walk, "short": a.short, "start": a.start, "readapt": a.readapt,
+         "aged_trials": a.aged_trials, "gait_measures": measures, "seeds": rows},
+        indent=2) + "\n")
     print(md)
     return 0
 
