@@ -112,3 +112,30 @@ def test_aged_fitness_experiment_short(tmp_path: Path) -> None:
         assert ("--condition aged" in cmd) == name.startswith("aged")
         assert (out / "seed-3" / f"{name}.toml").is_file()
     assert "| 3 | aged-1.0 fell at 1.9" in r.stdout
+
+
+def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_set(
+        tmp_path: Path) -> None:
+    import optuna
+
+    from geyer_env.controllers import params as pr
+
+    out = tmp_path / "af"
+    r = run("aged_fitness.py", "--seeds", "4", "--trials", "1", "--aged-trials", "2",
+            "--trial-duration", "2", "--short", "--readapt", "local", "--limit-penalty", "2",
+            "--parallel", "2", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "aged_fitness_local.json").read_text())
+    assert res["readapt"] == "local" and res["gait_measures"] == {"--limit-penalty": 2.0}
+    (row,) = res["seeds"]
+    young = out / "seed-4" / "young.toml"
+    assert "--sampler tpe" in row["optimize_commands"]["young"]
+    for name in ("aged-1.0", "aged-1.3"):
+        cmd = row["optimize_commands"][name]
+        assert f"--params {young}" in cmd and "--sampler cmaes" in cmd
+        assert "--limit-penalty 2" in cmd and "--trials 2" in cmd
+        study = optuna.load_study(study_name=f"{name}-local-umberger-s4",
+                                  storage=f"sqlite:///{out / 'seed-4' / 'studies'}"
+                                          f"/{name}-local.db")
+        assert study.user_attrs["start_reflex"] == pr.load(str(young)).reflex
+        assert study.user_attrs["w_limit"] == 2.0 and len(study.trials) == 2
