@@ -26,6 +26,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import aged_vs_young as avy  # noqa: E402
+import trend_consensus as tc  # noqa: E402
 from runner import optimize_cmd, run_all  # noqa: E402
 
 START = "young-1.3"
@@ -85,7 +86,8 @@ def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: f
             "step_length_m": {n: st[n]["step_length_m"] for n in TARGETS},
             "confirmed_metrics": {n: [r["metric"] for r in res["trends"] if r[f"{n}_confirmed"]]
                                   for n in avy.AGED},
-            "optimize_commands": {n: " ".join(c) for n, c in cmds.items()}}
+            "optimize_commands": {n: " ".join(c) for n, c in cmds.items()},
+            "study": str(study_dir / "study.json")}
 
 
 def markdown(rows: list[dict], effort: str) -> str:
@@ -143,6 +145,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short, a.start,
                      measures, a.parallel, a.readapt, a.aged_trials) for s in a.seeds]
     md = markdown(rows, a.effort)
+    scored = [r for r in rows if "study" in r]
+    if len(scored) > 1:  # per trend: how many seeds confirm it (trend_consensus.py)
+        md += "\n\n" + tc.markdown(tc.consensus([tc.load(r["study"]) for r in scored]),
+                                    [f"seed {r['seed']}" for r in scored])
     tag = "" if a.readapt == "global" else "_local"
     (out / f"aged_fitness{tag}.md").write_text(md + "\n")
     (out / f"aged_fitness{tag}.json").write_text(json.dumps(

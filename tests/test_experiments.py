@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -139,3 +140,47 @@ def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_
                                           f"/{name}-local.db")
         assert study.user_attrs["start_reflex"] == pr.load(str(young)).reflex
         assert study.user_attrs["w_limit"] == 2.0 and len(study.trials) == 2
+
+
+def _study_json(path: Path, verdicts: dict[str, list[bool]], young_step: float,
+                aged_step: float) -> Path:
+    """A study.json in the layout aged_vs_young.py writes, with chosen verdicts."""
+    trends = [{"metric": f"m{i}", "expected": "increase",
+               "aged-1.0_confirmed": v10, "aged-1.3_confirmed": v13}
+              for i, (v10, v13) in enumerate(zip(verdicts["aged-1.0"], verdicts["aged-1.3"],
+                                                 strict=True))]
+    st = {"young": {"step_length_m": young_step, "cadence_steps_per_min": 90.0},
+          "aged-1.0": {"step_length_m": 0.7, "cadence_steps_per_min": 85.0},
+          "aged-1.3": {"step_length_m": aged_step, "cadence_steps_per_min": 90.0 * young_step
+                       / aged_step}}
+    path.mkdir(parents=True)
+    (path / "study.json").write_text(json.dumps({"trends": trends, "spatiotemporal": st}))
+    return path
+
+
+def test_trend_consensus_counts_the_studies_confirming_each_trend(tmp_path: Path) -> None:
+    a = _study_json(tmp_path / "a", {"aged-1.0": [True, True, False, False],
+                                     "aged-1.3": [True, False, False, True]}, 0.9, 0.85)
+    b = _study_json(tmp_path / "b", {"aged-1.0": [True, False, False, True],
+                                     "aged-1.3": [True, False, True, True]}, 0.8, 0.9)
+    c = _study_json(tmp_path / "c", {"aged-1.0": [True, True, False, False],
+                                     "aged-1.3": [False, False, True, True]}, 0.8, 0.75)
+    out, js = tmp_path / "c.md", tmp_path / "c.json"
+    r = run("trend_consensus.py", str(a), str(b / "study.json"), str(c), "--out", str(out),
+            "--json", str(js), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(js.read_text())
+    assert [row["aged-1.0_n"] for row in res["rows"]] == [3, 2, 0, 1]
+    assert [row["aged-1.3_n"] for row in res["rows"]] == [2, 0, 2, 3]
+    p10, p13 = res["pooled"]["aged-1.0"], res["pooled"]["aged-1.3"]
+    assert p10["counts"] == [2, 2, 2] and (p10["unanimous"], p10["majority"], p10["never"]) \
+        == (1, 2, 1)
+    assert p13["counts"] == [2, 3, 2] and (p13["unanimous"], p13["majority"], p13["never"]) \
+        == (1, 3, 1)
+    assert p13["mean"] == pytest.approx(7 / 3)
+    assert [s["shorter_and_more_frequent"] for s in res["steps"]] == [True, False, True]
+    assert "| m0 | increase | YYY | 3/3 | YY. | 2/3 |" in out.read_text()
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    r = run("trend_consensus.py", str(a), str(bad), cwd=tmp_path)
+    assert r.returncode != 0 and "not a study.json" in r.stderr
