@@ -43,8 +43,11 @@ READAPT = ("global", "local")
 
 def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: float,
               seed_dir: Path, start: str = START, gait_measures: dict | None = None,
-              sampler: str = "tpe", tag: str = "") -> list[str]:
+              sampler: str = "tpe", tag: str = "", aged_conditions: list[str] | None = None
+              ) -> list[str]:
     speed, conds = TARGETS[name]
+    if conds:
+        conds = conds + list(aged_conditions or [])
     return optimize_cmd(f"{name}{tag}-{effort}-s{seed}", seed_dir / "studies" / f"{name}{tag}.db",
                         sampler=sampler, trials=trials, target_speed=speed,
                         trial_duration=trial_duration, seed=seed, params=start,
@@ -54,12 +57,13 @@ def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: fl
 
 def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: float,
              out: Path, short: bool, start: str = START, gait_measures: dict | None = None,
-             parallel: int = 1, readapt: str = "global", aged_trials: int | None = None) -> dict:
+             parallel: int = 1, readapt: str = "global", aged_trials: int | None = None,
+             aged_conditions: list[str] | None = None) -> dict:
     seed_dir = out / f"seed-{seed}"
     (seed_dir / "studies").mkdir(parents=True, exist_ok=True)
     if readapt == "global":
         cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir, start,
-                             gait_measures) for n in TARGETS}
+                             gait_measures, aged_conditions=aged_conditions) for n in TARGETS}
         run_all(list(cmds.values()), out, parallel)
         sets = {n: str(seed_dir / f"{n}.toml") for n in TARGETS}
         study_dir = seed_dir / "study"
@@ -70,12 +74,14 @@ def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: f
         young = str(seed_dir / "young.toml")
         for n in AGED_RUNS:
             cmds[n] = study_cmd(n, seed, effort, aged_trials or trials, trial_duration,
-                                seed_dir, young, gait_measures, sampler="cmaes", tag="-local")
+                                seed_dir, young, gait_measures, sampler="cmaes", tag="-local",
+                                aged_conditions=aged_conditions)
         run_all([cmds[n] for n in AGED_RUNS], out, parallel)
         sets = {"young": young, **{n: str(seed_dir / f"{n}-local.toml") for n in AGED_RUNS}}
         study_dir = seed_dir / "study-local"
     try:
-        res = avy.run_study(walk, study_dir, short=short, verbose=False, sets=sets)
+        res = avy.run_study(walk, study_dir, short=short, verbose=False, sets=sets,
+                            aged_conditions=aged_conditions)
     except RuntimeError as e:  # a re-adapted set that falls in the long walk: reported
         return {"seed": seed, "error": str(e).splitlines()[-1],
                 "optimize_commands": {n: " ".join(c) for n, c in cmds.items()}}
@@ -131,6 +137,9 @@ def main(argv: list[str] | None = None) -> int:
                         "by CMA-ES from the young set of the same seed")
     p.add_argument("--aged-trials", type=int, default=None,
                    help="trials of the aged studies with --readapt local (default --trials)")
+    p.add_argument("--aged-condition", action="append", default=None, metavar="NAME|FILE",
+                   help="a condition added to 'aged' for both aged models (repeatable), e.g. "
+                        "weak-plantarflexors")
     p.add_argument("--parallel", type=int, default=1,
                    help="studies run at the same time (default 1; each uses one core)")
     a = p.parse_args(argv)
@@ -143,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
         measures.update({"--grf-penalty": a.grf_penalty, "--grf-max": a.grf_max})
     out = Path(a.out).resolve()
     rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short, a.start,
-                     measures, a.parallel, a.readapt, a.aged_trials) for s in a.seeds]
+                     measures, a.parallel, a.readapt, a.aged_trials, a.aged_condition)
+            for s in a.seeds]
     md = markdown(rows, a.effort)
     scored = [r for r in rows if "study" in r]
     if len(scored) > 1:  # per trend: how many seeds confirm it (trend_consensus.py)
@@ -154,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     (out / f"aged_fitness{tag}.json").write_text(json.dumps(
         {"effort": a.effort, "trials": a.trials, "trial_duration_s": a.trial_duration,
          "walk_s": a.walk, "short": a.short, "start": a.start, "readapt": a.readapt,
-         "aged_trials": a.aged_trials, "gait_measures": measures, "seeds": rows},
+         "aged_trials": a.aged_trials, "aged_conditions": a.aged_condition or [],
+         "gait_measures": measures, "seeds": rows},
         indent=2) + "\n")
     print(md)
     return 0

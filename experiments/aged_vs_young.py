@@ -60,25 +60,29 @@ SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
 BAR = 18  # the issue's bar: confirmed trends out of 23 for each aged model
 
 
-def models(sets: dict[str, str] | None = None) -> list[tuple[str, str, list[str]]]:
-    """MODELS with the parameter sets of ``sets`` (run name -> set name or TOML file) swapped in."""
+def models(sets: dict[str, str] | None = None, aged_conditions: list[str] | None = None
+           ) -> list[tuple[str, str, list[str]]]:
+    """MODELS with the parameter sets of ``sets`` (run name -> set name or TOML file) swapped in
+    and ``aged_conditions`` added to the aged models' conditions."""
     sets = sets or {}
     unknown = set(sets) - {n for n, _, _ in MODELS}
     if unknown:
         raise ValueError(f"--set: unknown run {sorted(unknown)[0]!r}; allowed: "
                          + ", ".join(n for n, _, _ in MODELS))
-    return [(n, sets.get(n, p), c) for n, p, c in MODELS]
+    extra = list(aged_conditions or [])
+    return [(n, sets.get(n, p), c + extra if n in AGED else c) for n, p, c in MODELS]
 
 
 def simulate_cmd(name: str, params: str, conditions: list[str], duration: float) -> list[str]:
     return runner.simulate_cmd(name, params, conditions, duration, record_hz=RECORD_HZ)
 
 
-def commands(duration: float, figures: bool = True, sets: dict[str, str] | None = None
-             ) -> list[str]:
+def commands(duration: float, figures: bool = True, sets: dict[str, str] | None = None,
+             aged_conditions: list[str] | None = None) -> list[str]:
     """The study as shell commands, run inside OUT."""
     nf = [] if figures else ["--no-figures"]
-    out = [" ".join(simulate_cmd(n, p, c, duration)) for n, p, c in models(sets)]
+    out = [" ".join(simulate_cmd(n, p, c, duration))
+           for n, p, c in models(sets, aged_conditions)]
     out += [" ".join(["geyer-gait", "analyze", n, *nf]) for n, _, _ in MODELS]
     out += [" ".join(["geyer-gait", "compare", "young", n, "--json", *nf]) for n in AGED]
     return out
@@ -98,7 +102,8 @@ def _reusable(run_dir: Path, duration: float, params: str) -> bool:
 
 def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
               short: bool = False, reuse: bool = False, verbose: bool = True,
-              sets: dict[str, str] | None = None, fitness: str = "force") -> dict:
+              sets: dict[str, str] | None = None, fitness: str = "force",
+              aged_conditions: list[str] | None = None) -> dict:
     """Simulate, analyse and compare; writes the tables into ``out``; returns the results.
 
     ``fitness`` picks the trio of parameter sets (VARIANTS); ``sets`` swaps other parameter
@@ -114,7 +119,7 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     summaries, metrics = {}, {}
-    for name, params, conds in models(sets):
+    for name, params, conds in models(sets, aged_conditions):
         run_dir = out / name
         if not (reuse and _reusable(run_dir, duration, params)):
             line = runner.run(simulate_cmd(name, params, conds, duration), out)
@@ -132,7 +137,8 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
     res = {"duration_s": duration, "short": short, "out": str(out), "fitness": fitness,
            "variant": label,
            "sets": {n: p for n, p, _ in models(sets)},
-           "commands": commands(duration, figures, sets),
+           "conditions": {n: c for n, _, c in models(sets, aged_conditions)},
+           "commands": commands(duration, figures, sets, aged_conditions),
            "spatiotemporal": {n: {k: metrics[n].get(k) for k, _, _ in SPATIOTEMPORAL}
                               for n, _, _ in MODELS},
            "thesis_table_4_1": THESIS_TABLE_4_1,

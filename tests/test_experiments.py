@@ -124,13 +124,16 @@ def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_
     out = tmp_path / "af"
     r = run("aged_fitness.py", "--seeds", "4", "--trials", "1", "--aged-trials", "2",
             "--trial-duration", "2", "--short", "--readapt", "local", "--limit-penalty", "2",
-            "--parallel", "2", "--out", str(out), cwd=tmp_path)
+            "--aged-condition", "weak-plantarflexors", "--parallel", "2", "--out", str(out),
+            cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "aged_fitness_local.json").read_text())
     assert res["readapt"] == "local" and res["gait_measures"] == {"--limit-penalty": 2.0}
     (row,) = res["seeds"]
     young = out / "seed-4" / "young.toml"
     assert "--sampler tpe" in row["optimize_commands"]["young"]
+    assert "--condition" not in row["optimize_commands"]["young"]
+    assert res["aged_conditions"] == ["weak-plantarflexors"]
     for name in ("aged-1.0", "aged-1.3"):
         cmd = row["optimize_commands"][name]
         assert f"--params {young}" in cmd and "--sampler cmaes" in cmd
@@ -140,6 +143,9 @@ def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_
                                           f"/{name}-local.db")
         assert study.user_attrs["start_reflex"] == pr.load(str(young)).reflex
         assert study.user_attrs["w_limit"] == 2.0 and len(study.trials) == 2
+        assert "--condition aged --condition weak-plantarflexors" in cmd
+        assert [c["name"] for c in study.user_attrs["conditions"]] == ["aged",
+                                                                       "weak-plantarflexors"]
 
 
 def _study_json(path: Path, verdicts: dict[str, list[bool]], young_step: float,
