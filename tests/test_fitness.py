@@ -103,3 +103,14 @@ def test_a_study_scores_trials_with_its_gait_measures_and_keeps_them(tmp_path):
             cwd=tmp_path)
     assert r.returncode == 2 and "--limit-penalty" in r.stderr
     assert len(optuna.load_study(study_name="gm", storage=storage).trials) == 1
+
+
+def test_exported_set_names_the_fitness_it_was_found_with(tmp_path):
+    r = cli("optimize", "--study", "ex", "--sampler", "random", "--trials", "1",
+            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3", "--quiet",
+            "--effort", "umberger", "--limit-penalty", "2", "--condition", "aged",
+            "--seed", "7", "--export", "best.toml", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "best.toml").read_text()
+    assert ("# fitness: effort umberger, gait measures w_limit 2 w_grf 0 grf_max 1.5 BW; "
+            "conditions [aged], seed 7") in text

@@ -746,7 +746,11 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               f"{best.number}, fitness {best.value:.6f}\n"
               f"target speed {a.get('target_speed_m_s')} m/s, duration {a.get('duration_s')} s,"
               f" starting set '{a.get('params')}', sampler {best.user_attrs.get('sampler', '?')}"
-              f", model {a.get('model_version')}")
+              f", model {a.get('model_version')}\n"
+              f"fitness: effort {a.get('effort', 'force')}, gait measures w_limit "
+              f"{a.get('w_limit', 0.0):g} w_grf {a.get('w_grf', 0.0):g} grf_max "
+              f"{a.get('grf_max_bw', 1.5):g} BW; conditions ["
+              + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(params.to_toml(header))
     pr.load(path)  # it must read back
