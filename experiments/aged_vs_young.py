@@ -88,16 +88,21 @@ def commands(duration: float, figures: bool = True, sets: dict[str, str] | None 
     return out
 
 
-def _reusable(run_dir: Path, duration: float, params: str) -> bool:
-    """A run already in OUT of the same parameter set that walked the same duration."""
+def _reusable(run_dir: Path, duration: float, params: str, conditions: list[str]) -> bool:
+    """A run already in OUT of the same parameter set and conditions that walked the same
+    duration."""
     try:
         s = json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
         return False
     same_set = params in (s.get("params_name"), s.get("params_source")) or (
         Path(params).is_file() and Path(params).resolve() == Path(s.get("params_source", "")))
+    from geyer_env import conditions as cn
+
+    same_conditions = ([c.get("name") for c in s.get("conditions", [])]
+                       == list(cn.resolve(conditions).names))
     return ((run_dir / "timeseries.csv").is_file() and not s.get("fell") and same_set
-            and abs(s.get("time_alive_s", -1.0) - duration) < 0.01)
+            and same_conditions and abs(s.get("time_alive_s", -1.0) - duration) < 0.01)
 
 
 def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
@@ -121,7 +126,7 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
     summaries, metrics = {}, {}
     for name, params, conds in models(sets, aged_conditions):
         run_dir = out / name
-        if not (reuse and _reusable(run_dir, duration, params)):
+        if not (reuse and _reusable(run_dir, duration, params, conds)):
             line = runner.run(simulate_cmd(name, params, conds, duration), out)
             if verbose:
                 print(line.strip().splitlines()[-1] if line.strip() else name)

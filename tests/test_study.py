@@ -68,6 +68,16 @@ def test_study_script_short(tmp_path: Path) -> None:
     assert "| speed [m/s] |" in (out / "spatiotemporal.md").read_text()
     assert (out / "spatiotemporal.csv").is_file()
     assert "Confirmed: aged-1.0" in r.stdout and "| cadence [steps/min] |" in r.stdout
+    # a walk is reused only for the same set, duration and conditions
+    sys.path.insert(0, str(EXP))
+    try:
+        import aged_vs_young as avy
+    finally:
+        sys.path.remove(str(EXP))
+    assert avy._reusable(out / "aged-1.0", 10.0, "aged-1.0", ["aged"])
+    assert not avy._reusable(out / "aged-1.0", 10.0, "aged-1.0", ["aged", "weak-plantarflexors"])
+    assert not avy._reusable(out / "young", 10.0, "young-1.3", ["aged"])
+    assert not avy._reusable(out / "young", 20.0, "young-1.3", [])
 
 
 @pytest.mark.parametrize("args, message", [
