@@ -29,10 +29,11 @@ import aged_vs_young as avy  # noqa: E402
 import trend_consensus as tc  # noqa: E402
 from runner import optimize_cmd, run_all  # noqa: E402
 
+from geyer_env.cliargs import add_gait_measure_args  # noqa: E402
+
 START = "young-1.3"
 #: run name of the study -> (target speed [m/s], conditions)
 TARGETS = {"young": ("1.3", []), "aged-1.0": ("1.0", ["aged"]), "aged-1.3": ("1.3", ["aged"])}
-AGED_RUNS = ("aged-1.0", "aged-1.3")
 
 
 #: how the aged models are re-adapted: "global" (TPE over the space from --start, like the
@@ -46,7 +47,7 @@ def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: fl
               sampler: str = "tpe", tag: str = "", aged_conditions: list[str] | None = None
               ) -> list[str]:
     speed, conds = TARGETS[name]
-    if conds:
+    if name in avy.AGED:
         conds = conds + list(aged_conditions or [])
     return optimize_cmd(f"{name}{tag}-{effort}-s{seed}", seed_dir / "studies" / f"{name}{tag}.db",
                         sampler=sampler, trials=trials, target_speed=speed,
@@ -72,12 +73,12 @@ def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: f
                                    start, gait_measures)}
         run_all(list(cmds.values()), out)
         young = str(seed_dir / "young.toml")
-        for n in AGED_RUNS:
+        for n in avy.AGED:
             cmds[n] = study_cmd(n, seed, effort, aged_trials or trials, trial_duration,
                                 seed_dir, young, gait_measures, sampler="cmaes", tag="-local",
                                 aged_conditions=aged_conditions)
-        run_all([cmds[n] for n in AGED_RUNS], out, parallel)
-        sets = {"young": young, **{n: str(seed_dir / f"{n}-local.toml") for n in AGED_RUNS}}
+        run_all([cmds[n] for n in avy.AGED], out, parallel)
+        sets = {"young": young, **{n: str(seed_dir / f"{n}-local.toml") for n in avy.AGED}}
         study_dir = seed_dir / "study-local"
     try:
         res = avy.run_study(walk, study_dir, short=short, verbose=False, sets=sets,
@@ -126,12 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="runs/aged_fitness", help="output folder")
     p.add_argument("--short", action="store_true", help="study in short mode (10 s, no figures)")
     p.add_argument("--start", default=START, help=f"start set of all studies (default {START})")
-    p.add_argument("--limit-penalty", type=float, default=0.0, metavar="W",
-                   help="fitness knee-limit measure weight (default 0: off)")
-    p.add_argument("--grf-penalty", type=float, default=0.0, metavar="W",
-                   help="fitness GRF measure weight (default 0: off)")
-    p.add_argument("--grf-max", type=float, default=1.5, metavar="BW",
-                   help="GRF threshold of --grf-penalty [body weights] (default 1.5)")
+    add_gait_measure_args(p)  # the same flags as geyer-gait optimize, passed on to it
     p.add_argument("--readapt", choices=READAPT, default="global",
                    help="global: all three by TPE from --start (default); local: the aged ones "
                         "by CMA-ES from the young set of the same seed")

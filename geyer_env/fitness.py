@@ -34,6 +34,10 @@ from numba import njit
  T_W_LIMIT, T_W_GRF, T_GRF_MAX, T_BODY_WEIGHT) = range(11)
 #: Effort terms: the thesis' muscle-force proxy, or a metabolic model (geyer_env.metabolics).
 EFFORTS = ("force", "umberger", "wang")
+#: The gait measures' (record key in summary.json and study attributes, Task field, CLI flag).
+GAIT_MEASURE_FIELDS = (("w_limit", "w_limit", "--limit-penalty"),
+                       ("w_grf", "w_grf", "--grf-penalty"),
+                       ("grf_max_bw", "grf_max", "--grf-max"))
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,10 @@ class Task:
             v = getattr(self, name)
             if not (np.isfinite(v) and lo <= v <= hi):
                 raise ConfigError(f"{name} = {v} is outside its allowed range [{lo:g}, {hi:g}]")
+
+    def gait_measure_record(self) -> dict:
+        """The gait measures as summary.json and a study store them (GAIT_MEASURE_FIELDS)."""
+        return {key: getattr(self, field) for key, field, _ in GAIT_MEASURE_FIELDS}
 
     def vector(self, body_mass: float = 80.0, g: float = 9.81) -> np.ndarray:
         return np.array([self.target_speed, self.duration, self.w_speed, self.w_effort,

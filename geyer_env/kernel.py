@@ -34,7 +34,15 @@ from geyer_env.controllers.reflex import (
     G_TRAILING,
     reflex_step,
 )
-from geyer_env.fitness import T_BODY_MASS, T_EFFORT_KIND, T_POWER_NORM, gait_measures, step_reward
+from geyer_env.fitness import (
+    T_BODY_MASS,
+    T_EFFORT_KIND,
+    T_POWER_NORM,
+    T_W_GRF,
+    T_W_LIMIT,
+    gait_measures,
+    step_reward,
+)
 from geyer_env.joint_limits import soft_limit_torque
 from geyer_env.metabolics import BASAL_UMBERGER, BASAL_WANG, muscle_rates
 from geyer_env.model import I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
@@ -378,9 +386,11 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         effort = e_umb / task[T_POWER_NORM]
     else:
         effort = e_wang / task[T_POWER_NORM]
-    lam, gam = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
-                             aux[A_GRF + 1] + aux[A_GRF + 3], aux[A_GRF + 5] + aux[A_GRF + 7],
-                             task)
+    lam = gam = 0.0
+    if task[T_W_LIMIT] > 0.0 or task[T_W_GRF] > 0.0:
+        lam, gam = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
+                                 aux[A_GRF + 1] + aux[A_GRF + 3], aux[A_GRF + 5] + aux[A_GRF + 7],
+                                 task)
     r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam)
     aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r

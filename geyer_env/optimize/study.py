@@ -46,7 +46,7 @@ from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env.controllers import params as pr
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import Task
+from geyer_env.fitness import GAIT_MEASURE_FIELDS, Task
 from geyer_env.optimize import samplers as sm
 from geyer_env.optimize import space as spc
 
@@ -439,10 +439,6 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
 # --------------------------------------------------------------------------- the command
 
 
-#: study attribute -> Task field of the gait measures
-_TASK_FIELD = {"w_limit": "w_limit", "w_grf": "w_grf", "grf_max_bw": "grf_max"}
-
-
 def _cutoffs(cfg: Config) -> co.Cutoffs:
     """The early cut-off rules of a study: the thesis' rules, or none (``--no-cutoffs``)."""
     return co.Cutoffs() if cfg.cutoffs else co.OFF
@@ -504,11 +500,10 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         raise ConfigError(f"study '{study.study_name}' was created with --effort "
                           f"{a.get('effort', 'force')}; got {task.effort} (its trial values "
                           "would not be comparable)")
-    for key, now, flag in (("w_limit", task.w_limit, "--limit-penalty"),
-                           ("w_grf", task.w_grf, "--grf-penalty"),
-                           ("grf_max_bw", task.grf_max, "--grf-max")):
-        was = float(a.get(key, Task.__dataclass_fields__[_TASK_FIELD[key]].default))
-        if was != float(now):
+    default = Task()  # a study from before the gait measures had them off
+    for key, field, flag in GAIT_MEASURE_FIELDS:
+        was, now = float(a.get(key, getattr(default, field))), float(getattr(task, field))
+        if was != now:
             raise ConfigError(f"study '{study.study_name}' was created with {flag} {was:g}; "
                               f"got {now:g} (its trial values would not be comparable)")
     if "start_reflex" in a and (a["start_reflex"] != start.reflex
@@ -532,7 +527,7 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
     attrs = {
         "target_speed_m_s": task.target_speed, "duration_s": task.duration,
         "w_speed": task.w_speed, "w_effort": task.w_effort, "effort": task.effort,
-        "w_limit": task.w_limit, "w_grf": task.w_grf, "grf_max_bw": task.grf_max,
+        **task.gait_measure_record(),
         "params": start.name, "params_source": start.source,
         "start_reflex": start.reflex, "start_options": start.options,
         "seed": cfg.seed, "model_version": MODEL_VERSION, "versions": package_versions(),
@@ -741,6 +736,7 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
     """Write the best trial's parameters as a TOML file that ``simulate --params`` reads."""
     params, best = best_params(study, start)
     a = study.user_attrs
+    gm = {**Task().gait_measure_record(), **{k: a[k] for k, _, _ in GAIT_MEASURE_FIELDS if k in a}}
     path = Path(path)
     header = (f"Best trial of study '{study.study_name}' (geyer-gait optimize): trial "
               f"{best.number}, fitness {best.value:.6f}\n"
@@ -748,8 +744,8 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               f" starting set '{a.get('params')}', sampler {best.user_attrs.get('sampler', '?')}"
               f", model {a.get('model_version')}\n"
               f"fitness: effort {a.get('effort', 'force')}, gait measures w_limit "
-              f"{a.get('w_limit', 0.0):g} w_grf {a.get('w_grf', 0.0):g} grf_max "
-              f"{a.get('grf_max_bw', 1.5):g} BW; conditions ["
+              f"{gm['w_limit']:g} w_grf {gm['w_grf']:g} grf_max {gm['grf_max_bw']:g} BW; "
+              "conditions ["
               + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(params.to_toml(header))
