@@ -44,27 +44,30 @@ READAPT = ("global", "local")
 
 def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: float,
               seed_dir: Path, start: str = START, gait_measures: dict | None = None,
-              sampler: str = "tpe", tag: str = "", aged_conditions: list[str] | None = None
-              ) -> list[str]:
+              sampler: str = "tpe", tag: str = "", aged_conditions: list[str] | None = None,
+              aged_space: str = "table1") -> list[str]:
     speed, conds = TARGETS[name]
+    space = "table1"
     if name in avy.AGED:
         conds = conds + list(aged_conditions or [])
+        space = aged_space
     return optimize_cmd(f"{name}{tag}-{effort}-s{seed}", seed_dir / "studies" / f"{name}{tag}.db",
                         sampler=sampler, trials=trials, target_speed=speed,
                         trial_duration=trial_duration, seed=seed, params=start,
                         conditions=conds, effort=effort, export=seed_dir / f"{name}{tag}.toml",
-                        gait_measures=gait_measures)
+                        gait_measures=gait_measures, space=space)
 
 
 def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: float,
              out: Path, short: bool, start: str = START, gait_measures: dict | None = None,
              parallel: int = 1, readapt: str = "global", aged_trials: int | None = None,
-             aged_conditions: list[str] | None = None) -> dict:
+             aged_conditions: list[str] | None = None, aged_space: str = "table1") -> dict:
     seed_dir = out / f"seed-{seed}"
     (seed_dir / "studies").mkdir(parents=True, exist_ok=True)
     if readapt == "global":
         cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir, start,
-                             gait_measures, aged_conditions=aged_conditions) for n in TARGETS}
+                             gait_measures, aged_conditions=aged_conditions,
+                             aged_space=aged_space) for n in TARGETS}
         run_all(list(cmds.values()), out, parallel)
         sets = {n: str(seed_dir / f"{n}.toml") for n in TARGETS}
         study_dir = seed_dir / "study"
@@ -76,7 +79,7 @@ def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: f
         for n in avy.AGED:
             cmds[n] = study_cmd(n, seed, effort, aged_trials or trials, trial_duration,
                                 seed_dir, young, gait_measures, sampler="cmaes", tag="-local",
-                                aged_conditions=aged_conditions)
+                                aged_conditions=aged_conditions, aged_space=aged_space)
         run_all([cmds[n] for n in avy.AGED], out, parallel)
         sets = {"young": young, **{n: str(seed_dir / f"{n}-local.toml") for n in avy.AGED}}
         study_dir = seed_dir / "study-local"
@@ -136,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--aged-condition", action="append", default=None, metavar="NAME|FILE",
                    help="a condition added to 'aged' for both aged models (repeatable), e.g. "
                         "weak-plantarflexors")
+    p.add_argument("--aged-space", default="table1", metavar="NAME|FILE",
+                   help="search space of the aged studies (default table1, as the young one), "
+                        "e.g. experiments/spaces/trunk-held.toml")
     p.add_argument("--parallel", type=int, default=1,
                    help="studies run at the same time (default 1; each uses one core)")
     a = p.parse_args(argv)
@@ -147,8 +153,11 @@ def main(argv: list[str] | None = None) -> int:
     if a.grf_penalty:
         measures.update({"--grf-penalty": a.grf_penalty, "--grf-max": a.grf_max})
     out = Path(a.out).resolve()
+    if Path(a.aged_space).is_file():  # the studies run in OUT: a file is passed by full path
+        a.aged_space = str(Path(a.aged_space).resolve())
     rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short, a.start,
-                     measures, a.parallel, a.readapt, a.aged_trials, a.aged_condition)
+                     measures, a.parallel, a.readapt, a.aged_trials, a.aged_condition,
+                     a.aged_space)
             for s in a.seeds]
     md = markdown(rows, a.effort)
     scored = [r for r in rows if "study" in r]
@@ -161,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         {"effort": a.effort, "trials": a.trials, "trial_duration_s": a.trial_duration,
          "walk_s": a.walk, "short": a.short, "start": a.start, "readapt": a.readapt,
          "aged_trials": a.aged_trials, "aged_conditions": a.aged_condition or [],
+         "aged_space": a.aged_space,
          "gait_measures": measures, "seeds": rows},
         indent=2) + "\n")
     print(md)

@@ -55,6 +55,7 @@ SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
                   ("stance_pct", "stance [% cycle]", ".1f"),
                   ("swing_pct", "swing [% cycle]", ".1f"),
                   ("double_support_pct", "double support [% cycle]", ".1f"),
+                  ("trunk_lean_mean_deg", "trunk forward lean, mean [deg]", ".1f"),
                   ("n_cycles", "cycles analysed", "d")]
 
 BAR = 18  # the bar: confirmed trends out of 23 for each aged model

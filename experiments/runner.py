@@ -67,15 +67,17 @@ def simulate_cmd(out: str, params: str, conditions: list[str], duration: float,
 
 def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target_speed: str,
                  trial_duration: float, seed: int, params: str, conditions: list[str],
-                 effort: str, export: Path, gait_measures: dict | None = None) -> list[str]:
+                 effort: str, export: Path, gait_measures: dict | None = None,
+                 space: str = "table1") -> list[str]:
     """``geyer-gait optimize`` as the experiments run it: one worker (reproducible from the
-    seed), the Table I space, a SQLite file ``storage``, the best set exported to ``export``.
+    seed), the ``space`` (default the Table I space), a SQLite file ``storage``, the best set
+    exported to ``export``.
     ``gait_measures``: {flag: value} of the fitness' optional gait measures, e.g.
     {"--limit-penalty": 2.0}."""
     cmd = ["geyer-gait", "optimize", "--study", study, "--storage", f"sqlite:///{storage}",
            "--sampler", sampler, "--trials", str(trials), "--workers", "1",
            "--target-speed", target_speed, "--duration", f"{trial_duration:g}",
-           "--seed", str(seed), "--params", params, "--space", "table1", "--effort", effort,
+           "--seed", str(seed), "--params", params, "--space", space, "--effort", effort,
            "--export", str(export), "--quiet"]
     for c in conditions:
         cmd += ["--condition", c]

@@ -12,12 +12,22 @@ studies' verdicts (Y/.), the number confirming, and below it per aged model the 
 (SD), the unanimous count (confirmed by every study), the majority count (by more than half),
 and the aged-1.3 step length and cadence against the young model's in every study (older
 adults at the young speed take shorter, more frequent steps).
+
+Where every study gives its trend values and the models' mean trunk forward lean
+(``trunk_lean_mean_deg`` of its spatio-temporal table, or else the mean cycle of
+``trunk_forward_lean_deg`` in MODEL/cycles.csv beside the study.json), a posture section
+follows: per study the aged-minus-young lean, and per trend, over all (study, aged model)
+pairs, the correlation of the aged-minus-young difference of the trend's metric with the
+lean difference, and how often the trend is confirmed by the pairs whose aged model leans
+further forward than its young one and by the others.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -35,7 +45,65 @@ def load(path: str | Path) -> dict:
         raise SystemExit(f"trend_consensus: {p}: not a readable study.json ({e})") from None
     if "trends" not in d or "spatiotemporal" not in d:
         raise SystemExit(f"trend_consensus: {p}: no 'trends'/'spatiotemporal' (not a study.json)")
+    d["_dir"] = str(p.parent)
     return d
+
+
+def trunk_lean(study: dict, model: str) -> float | None:
+    """Mean trunk forward lean [deg] of ``model`` in ``study``: from its spatio-temporal table,
+    or the mean of the pooled mean cycle in DIR/MODEL/cycles.csv; None if neither exists."""
+    v = study["spatiotemporal"].get(model, {}).get("trunk_lean_mean_deg")
+    if v is not None:
+        return float(v)
+    path = Path(study.get("_dir", ".")) / model / "cycles.csv"
+    if not path.is_file():
+        return None
+    with path.open() as f:
+        vals = [float(r["mean"]) for r in csv.DictReader(f)
+                if r["variable"] == "trunk_forward_lean_deg" and r["side"] == "both"]
+    return statistics.fmean(vals) if vals else None
+
+
+def _pearson(x: list[float], y: list[float]) -> float | None:
+    if len(x) < 3 or statistics.pstdev(x) == 0 or statistics.pstdev(y) == 0:
+        return None
+    return statistics.correlation(x, y)
+
+
+def posture(studies: list[dict]) -> dict | None:
+    """Trend differences against the aged-minus-young trunk lean, pooled over the (study, aged
+    model) pairs; None unless every study gives the leans and the trend values."""
+    lean = []
+    for s in studies:
+        vals = {n: trunk_lean(s, n) for n in ("young", *AGED)}
+        if any(v is None for v in vals.values()) or any(
+                not isinstance(t.get(n), (int, float)) for t in s["trends"]
+                for n in ("young", *AGED)):
+            return None
+        lean.append(vals)
+    d_lean = [lean[k][a] - lean[k]["young"] for k in range(len(studies)) for a in AGED]
+    forward = [x > 0 for x in d_lean]
+    rows = []
+    for i, t0 in enumerate(studies[0]["trends"]):
+        diffs, conf = [], []
+        for s in studies:
+            t = s["trends"][i]
+            for a in AGED:
+                diffs.append(t[a] - t["young"])
+                conf.append(bool(t[f"{a}_confirmed"]))
+        r = _pearson(d_lean, diffs)
+        rows.append({"metric": t0["metric"], "r": r,
+                     "confirmed_forward": sum(c for c, f in zip(conf, forward, strict=True) if f),
+                     "confirmed_back": sum(c for c, f in zip(conf, forward, strict=True)
+                                           if not f)})
+    counts = [sum(bool(s["trends"][i][f"{a}_confirmed"]) for i in range(len(s["trends"])))
+              for s in studies for a in AGED]
+    fwd = [c for c, f in zip(counts, forward, strict=True) if f]
+    back = [c for c, f in zip(counts, forward, strict=True) if not f]
+    return {"lean_deg": lean, "d_lean_deg": d_lean, "n_forward": sum(forward),
+            "n_back": len(forward) - sum(forward), "rows": rows,
+            "mean_confirmed_forward": statistics.fmean(fwd) if fwd else None,
+            "mean_confirmed_back": statistics.fmean(back) if back else None}
 
 
 def consensus(studies: list[dict]) -> dict:
@@ -71,7 +139,8 @@ def consensus(studies: list[dict]) -> dict:
                       "shorter_and_more_frequent": bool(
                           o["step_length_m"] < y["step_length_m"]
                           and o["cadence_steps_per_min"] > y["cadence_steps_per_min"])})
-    return {"n": n, "total": len(metrics), "rows": rows, "pooled": pooled, "steps": steps}
+    return {"n": n, "total": len(metrics), "rows": rows, "pooled": pooled, "steps": steps,
+            "posture": posture(studies)}
 
 
 def markdown(res: dict, labels: list[str]) -> str:
@@ -97,6 +166,30 @@ def markdown(res: dict, labels: list[str]) -> str:
         lines.append(f"| {k + 1} | {s['young_step_m']:.3f} / {s['aged_step_m']:.3f} | "
                      f"{s['young_cadence']:.1f} / {s['aged_cadence']:.1f} | "
                      f"{'yes' if s['shorter_and_more_frequent'] else 'no'} |")
+    if res.get("posture"):
+        lines += ["", posture_markdown(res["posture"])]
+    return "\n".join(lines)
+
+
+def _r(x: float | None) -> str:
+    return "–" if x is None or math.isnan(x) else f"{x:+.2f}"
+
+
+def posture_markdown(p: dict) -> str:
+    nf, nb = p["n_forward"], p["n_back"]
+    lines = ["| study | trunk lean young [deg] | aged-1.0 − young | aged-1.3 − young |",
+             "|---|---|---|---|"]
+    for k, v in enumerate(p["lean_deg"]):
+        lines.append(f"| {k + 1} | {v['young']:.1f} | {v['aged-1.0'] - v['young']:+.1f} | "
+                     f"{v['aged-1.3'] - v['young']:+.1f} |")
+    lines += ["", f"| trend | r(Δ metric, Δ lean) | confirmed, aged leaning further forward "
+              f"({nf}) | confirmed, aged upright or equal ({nb}) |", "|---|---|---|---|"]
+    for r in p["rows"]:
+        lines.append(f"| {r['metric']} | {_r(r['r'])} | {r['confirmed_forward']}/{nf} | "
+                     f"{r['confirmed_back']}/{nb} |")
+    mf, mb = p["mean_confirmed_forward"], p["mean_confirmed_back"]
+    lines.append("| **confirmed per pair, mean** | | "
+                 f"{'–' if mf is None else f'{mf:.1f}'} | {'–' if mb is None else f'{mb:.1f}'} |")
     return "\n".join(lines)
 
 

@@ -224,6 +224,22 @@ def test_cycles_csv_is_tidy_and_its_angles_come_from_the_raw_series(walk: Path, 
     assert float(mom[40]["mean"]) > 0.5  # mid-stance plantarflexor moment
 
 
+def test_trunk_posture_follows_the_balance_set_point(walk: Path, analysed: dict,
+                                                     variant: Path):
+    # the cycle-normalised mean lean equals the time average of the recorded pitch over the
+    # analysed cycles; a lower theta_ref (0.09 vs 0.105 rad) walks more upright
+    header, data = read_csv(walk / "timeseries.csv")
+    t = data[:, header.index("time")]
+    theta = np.degrees(data[:, header.index("obs_theta")])
+    t0, t1 = analysed["analysis_window_s"]
+    window = (t >= t0) & (t < t1)
+    assert analysed["trunk_lean_mean_deg"] == pytest.approx(theta[window].mean(), abs=0.3)
+    assert 0 < analysed["trunk_lean_rom_deg"] < theta[window].max() - theta[window].min() + 1e-9
+    assert main(["analyze", str(variant)]) == 0
+    lean = json.loads((variant / "metrics.json").read_text())["trunk_lean_mean_deg"]
+    assert lean < analysed["trunk_lean_mean_deg"] - 0.3
+
+
 def test_23_peak_metrics(analysed: dict):
     p = analysed["peaks"]
     assert len(p) == 23 == len(PEAK_DEFS)

@@ -125,7 +125,7 @@ def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_
     r = run("aged_fitness.py", "--seeds", "4", "--trials", "1", "--aged-trials", "2",
             "--trial-duration", "2", "--short", "--readapt", "local", "--limit-penalty", "2",
             "--aged-condition", "weak-plantarflexors", "--parallel", "2", "--out", str(out),
-            cwd=tmp_path)
+            "--aged-space", str(REPO / "experiments" / "spaces" / "trunk-held.toml"), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "aged_fitness_local.json").read_text())
     assert res["readapt"] == "local" and res["gait_measures"] == {"--limit-penalty": 2.0}
@@ -146,6 +146,15 @@ def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_
         assert "--condition aged --condition weak-plantarflexors" in cmd
         assert [c["name"] for c in study.user_attrs["conditions"]] == ["aged",
                                                                        "weak-plantarflexors"]
+        # --aged-space: the aged studies search all of Table I but theta_ref, which keeps the
+        # young set's value in every trial
+        assert "trunk-held.toml" in cmd
+        space = study.user_attrs["space"]
+        assert "theta_ref" not in space and len(space) == 21
+        assert {t.params.get("theta_ref") for t in study.trials} == {None}
+    young_study = optuna.load_study(study_name="young-umberger-s4",
+                                    storage=f"sqlite:///{out / 'seed-4' / 'studies'}/young.db")
+    assert "theta_ref" in young_study.user_attrs["space"]
 
 
 def _study_json(path: Path, verdicts: dict[str, list[bool]], young_step: float,
@@ -186,7 +195,53 @@ def test_trend_consensus_counts_the_studies_confirming_each_trend(tmp_path: Path
     assert p13["mean"] == pytest.approx(7 / 3)
     assert [s["shorter_and_more_frequent"] for s in res["steps"]] == [True, False, True]
     assert "| m0 | increase | YYY | 3/3 | YY. | 2/3 |" in out.read_text()
+    assert res["posture"] is None  # no trend values, no trunk lean: no posture section
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
     r = run("trend_consensus.py", str(a), str(bad), cwd=tmp_path)
     assert r.returncode != 0 and "not a study.json" in r.stderr
+
+
+def test_trend_consensus_relates_the_trends_to_the_trunk_lean(tmp_path: Path) -> None:
+    # metric m0 grows with the aged-minus-young lean, m1 falls with it; study b gives its
+    # leans in the spatio-temporal table, study a only in MODEL/cycles.csv (older studies)
+    def study(name: str, lean: dict[str, float], m0: dict, m1: dict, table: bool) -> Path:
+        d = tmp_path / name
+        d.mkdir()
+        trends = [{"metric": m, "expected": "increase", **v,
+                   **{f"{a}_confirmed": v[a] > v["young"] for a in ("aged-1.0", "aged-1.3")}}
+                  for m, v in (("m0", m0), ("m1", m1))]
+        st = {n: {"step_length_m": 0.8, "cadence_steps_per_min": 90.0} for n in lean}
+        for n, x in lean.items():
+            if table:
+                st[n]["trunk_lean_mean_deg"] = x
+            else:  # a mean cycle whose mean is x
+                (d / n).mkdir()
+                rows = ["gait_cycle_pct,variable,mean,sd,n_cycles,side"]
+                rows += [f"{p},trunk_forward_lean_deg,{x + (1 if p % 2 else -1)},0,4,both"
+                         for p in range(100)]
+                rows += [f"{p},trunk_forward_lean_deg,99,0,2,r" for p in range(100)]
+                (d / n / "cycles.csv").write_text("\n".join(rows) + "\n")
+        (d / "study.json").write_text(json.dumps({"trends": trends, "spatiotemporal": st}))
+        return d
+
+    a = study("a", {"young": 8.0, "aged-1.0": 4.0, "aged-1.3": 10.0},
+              {"young": 30.0, "aged-1.0": 26.0, "aged-1.3": 31.0},
+              {"young": 5.0, "aged-1.0": 6.0, "aged-1.3": 4.0}, table=False)
+    b = study("b", {"young": 9.0, "aged-1.0": 6.0, "aged-1.3": 9.0},
+              {"young": 30.0, "aged-1.0": 28.0, "aged-1.3": 29.5},
+              {"young": 5.0, "aged-1.0": 5.5, "aged-1.3": 5.2}, table=True)
+    js, md = tmp_path / "c.json", tmp_path / "c.md"
+    r = run("trend_consensus.py", str(a), str(b), "--json", str(js), "--out", str(md),
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    p = json.loads(js.read_text())["posture"]
+    assert p["d_lean_deg"] == pytest.approx([-4.0, 2.0, -3.0, 0.0])
+    assert (p["n_forward"], p["n_back"]) == (1, 3)  # equal lean counts as not forward
+    m0, m1 = p["rows"]
+    assert m0["r"] == pytest.approx(float(np.corrcoef([-4, 2, -3, 0], [-4, 1, -2, -0.5])[0, 1]))
+    assert m0["r"] > 0.9 and m1["r"] < -0.9
+    assert (m0["confirmed_forward"], m0["confirmed_back"]) == (1, 0)
+    assert (m1["confirmed_forward"], m1["confirmed_back"]) == (0, 3)
+    assert p["mean_confirmed_forward"] == 1.0 and p["mean_confirmed_back"] == 1.0
+    assert "| m0 | +0.9" in md.read_text() and "| 1 | 8.0 | -4.0 | +2.0 |" in md.read_text()

@@ -69,6 +69,15 @@ def cycle_curves(run: Run, cycles: list[list[Cycle]]) -> Curves:
     return Curves(data=data, toe_off_pct=to)
 
 
+def posture(curves: Curves) -> dict[str, float]:
+    """Trunk posture over the pooled mean cycle of both legs [deg]: ``trunk_lean_mean_deg``
+    (mean forward lean of the HAT against the vertical, forward positive) and
+    ``trunk_lean_rom_deg`` (its range over the cycle)."""
+    lean = curves.mean("trunk_forward_lean_deg")
+    return {"trunk_lean_mean_deg": float(lean.mean()),
+            "trunk_lean_rom_deg": float(lean.max() - lean.min())}
+
+
 def symmetry_index(r: float, l: float) -> float | None:
     """100 x (r - l) / mean(r, l), in %; None where the mean is 0."""
     m = 0.5 * (r + l)

@@ -61,6 +61,7 @@ class Analysis:
         require_cycles(self.cycles, self.events, skip_strides, str(self.run.path))
         self.curves = me.cycle_curves(self.run, self.cycles)
         self.spatiotemporal = me.spatiotemporal(self.run, self.events, self.cycles)
+        self.posture = me.posture(self.curves)
         self.peaks = me.peak_metrics(self.curves, self.run.body_mass)
         self.peaks_per_leg = {s: {k: v["value"] for k, v in
                                   me.peak_metrics(self.curves, self.run.body_mass, s).items()}
@@ -121,6 +122,7 @@ def analyze(run_dir: str | Path, reference: str | Path | None = None,
         "body_weight_N": a.run.body_weight,
         "conventions": CONVENTIONS,
         **a.spatiotemporal,
+        **a.posture,
         "toe_off_pct": a.curves.toe_off_pct,
         "peaks": a.peaks,
         "peaks_per_leg": a.peaks_per_leg,
