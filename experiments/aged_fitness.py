@@ -5,15 +5,20 @@ effort term and several optimiser seeds, then score each seed's trio on the 23 t
                                        [--trial-duration 20] [--walk 60]
                                        [--limit-penalty W] [--grf-penalty W] [--grf-max BW]
                                        [--start young-1.3] [--out runs/aged_fitness] [--short]
+                                       [--readapt global|local] [--aged-condition NAME ...]
+                                       [--aged-start PARAMS] [--aged-space SPACE]
 
 For each seed: three ``geyer-gait optimize`` studies from ``--start`` (default ``young-1.3``;
 TPE, Table I space, one worker, so a study is reproducible from its seed): young at 1.3 m/s
 healthy, aged at 1.0 and 1.3 m/s under ``--condition aged``, all with the same ``--effort``
 and gait measures (``--limit-penalty``, ``--grf-penalty``: geyer_env.fitness); then the
 aged-versus-young study (``aged_vs_young.run_study``, ``--walk`` s walks) on the exported sets.
-Writes OUT/seed-N/{young,aged-1.0,aged-1.3}.toml, the studies, the study tables, and
-OUT/aged_fitness.{json,md}: confirmed trends, speed, cadence and step length per seed. Studies
-resume, so an interrupted run continues where it stopped.
+Hypothesis tests change only the aged studies: ``--aged-condition`` adds conditions to
+``aged``, ``--aged-start`` gives them another start set and ``--aged-space`` another search
+space (e.g. ``experiments/spaces/trunk-held.toml``: Table I without theta_ref, so the trunk
+set-point of the start is kept). Writes OUT/seed-N/{young,aged-1.0,aged-1.3}.toml, the
+studies, the study tables, and OUT/aged_fitness.{json,md}: confirmed trends, speed, cadence
+and step length per seed. Studies resume, so an interrupted run continues where it stopped.
 """
 
 from __future__ import annotations
@@ -61,11 +66,13 @@ def study_cmd(name: str, seed: int, effort: str, trials: int, trial_duration: fl
 def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: float,
              out: Path, short: bool, start: str = START, gait_measures: dict | None = None,
              parallel: int = 1, readapt: str = "global", aged_trials: int | None = None,
-             aged_conditions: list[str] | None = None, aged_space: str = "table1") -> dict:
+             aged_conditions: list[str] | None = None, aged_space: str = "table1",
+             aged_start: str | None = None) -> dict:
     seed_dir = out / f"seed-{seed}"
     (seed_dir / "studies").mkdir(parents=True, exist_ok=True)
     if readapt == "global":
-        cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir, start,
+        cmds = {n: study_cmd(n, seed, effort, trials, trial_duration, seed_dir,
+                             (aged_start or start) if n in avy.AGED else start,
                              gait_measures, aged_conditions=aged_conditions,
                              aged_space=aged_space) for n in TARGETS}
         run_all(list(cmds.values()), out, parallel)
@@ -139,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--aged-condition", action="append", default=None, metavar="NAME|FILE",
                    help="a condition added to 'aged' for both aged models (repeatable), e.g. "
                         "weak-plantarflexors")
+    p.add_argument("--aged-start", default=None, metavar="NAME|FILE",
+                   help="start set of the aged studies with --readapt global (default --start), "
+                        "e.g. experiments/params/young-1.3-lean4.toml")
     p.add_argument("--aged-space", default="table1", metavar="NAME|FILE",
                    help="search space of the aged studies (default table1, as the young one), "
                         "e.g. experiments/spaces/trunk-held.toml")
@@ -153,11 +163,14 @@ def main(argv: list[str] | None = None) -> int:
     if a.grf_penalty:
         measures.update({"--grf-penalty": a.grf_penalty, "--grf-max": a.grf_max})
     out = Path(a.out).resolve()
-    if Path(a.aged_space).is_file():  # the studies run in OUT: a file is passed by full path
-        a.aged_space = str(Path(a.aged_space).resolve())
+    if a.aged_start and a.readapt == "local":
+        p.error("--aged-start is for --readapt global (local starts from the young set)")
+    for key in ("start", "aged_start", "aged_space"):  # the studies run in OUT: full paths
+        if getattr(a, key) and Path(getattr(a, key)).is_file():
+            setattr(a, key, str(Path(getattr(a, key)).resolve()))
     rows = [run_seed(s, a.effort, a.trials, a.trial_duration, a.walk, out, a.short, a.start,
                      measures, a.parallel, a.readapt, a.aged_trials, a.aged_condition,
-                     a.aged_space)
+                     a.aged_space, a.aged_start)
             for s in a.seeds]
     md = markdown(rows, a.effort)
     scored = [r for r in rows if "study" in r]
@@ -170,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
         {"effort": a.effort, "trials": a.trials, "trial_duration_s": a.trial_duration,
          "walk_s": a.walk, "short": a.short, "start": a.start, "readapt": a.readapt,
          "aged_trials": a.aged_trials, "aged_conditions": a.aged_condition or [],
-         "aged_space": a.aged_space,
+         "aged_space": a.aged_space, "aged_start": a.aged_start or a.start,
          "gait_measures": measures, "seeds": rows},
         indent=2) + "\n")
     print(md)

@@ -116,7 +116,10 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
     sets in on top (e.g. ``{"aged-1.3": "my-aged.toml"}``)."""
     if fitness not in VARIANTS:
         raise ValueError(f"fitness = {fitness!r} is not one of: {', '.join(VARIANTS)}")
-    label = fitness + (f", with --set {', '.join(sorted(sets))}" if sets else "")
+    if sets and set(sets) >= {n for n, _, _ in MODELS}:  # all three swapped: no variant left
+        label = "--set " + ", ".join(f"{n}={sets[n]}" for n, _, _ in MODELS)
+    else:
+        label = fitness + (f", with --set {', '.join(sorted(sets))}" if sets else "")
     sets = {**VARIANTS[fitness], **(sets or {})}
     if short:
         duration = min(duration, SHORT_DURATION)

@@ -157,6 +157,39 @@ def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_
     assert "theta_ref" in young_study.user_attrs["space"]
 
 
+def test_aged_fitness_aged_start_and_space_change_only_the_aged_studies(tmp_path: Path) -> None:
+    import math
+
+    import optuna
+
+    from geyer_env.controllers import params as pr
+
+    out = tmp_path / "af"
+    lean = REPO / "experiments" / "params" / "young-1.3-lean4.toml"
+    r = run("aged_fitness.py", "--seeds", "5", "--trials", "1", "--trial-duration", "2",
+            "--short", "--aged-start", str(lean), "--aged-space",
+            str(REPO / "experiments" / "spaces" / "trunk-held.toml"), "--parallel", "3",
+            "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "aged_fitness.json").read_text())
+    assert res["aged_start"] == str(lean) and res["start"] == "young-1.3"
+    young = pr.load("young-1.3").reflex
+
+    def study(name: str) -> optuna.Study:
+        return optuna.load_study(study_name=f"{name}-umberger-s5",
+                                 storage=f"sqlite:///{out / 'seed-5' / 'studies'}/{name}.db")
+
+    assert study("young").user_attrs["start_reflex"] == young
+    for name in ("aged-1.0", "aged-1.3"):
+        start = study(name).user_attrs["start_reflex"]
+        assert start["theta_ref"] == pytest.approx(young["theta_ref"] + math.radians(4.0))
+        assert {k: v for k, v in start.items() if k != "theta_ref"} == \
+            {k: v for k, v in young.items() if k != "theta_ref"}
+        assert "theta_ref" not in study(name).user_attrs["space"]
+    r = run("aged_fitness.py", "--aged-start", str(lean), "--readapt", "local", cwd=tmp_path)
+    assert r.returncode != 0 and "--aged-start is for --readapt global" in r.stderr
+
+
 def _study_json(path: Path, verdicts: dict[str, list[bool]], young_step: float,
                 aged_step: float) -> Path:
     """A study.json in the layout aged_vs_young.py writes, with chosen verdicts."""
