@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import subprocess
@@ -278,3 +279,57 @@ def test_trend_consensus_relates_the_trends_to_the_trunk_lean(tmp_path: Path) ->
     assert (m1["confirmed_forward"], m1["confirmed_back"]) == (0, 3)
     assert p["mean_confirmed_forward"] == 1.0 and p["mean_confirmed_back"] == 1.0
     assert "| m0 | +0.9" in md.read_text() and "| 1 | 8.0 | -4.0 | +2.0 |" in md.read_text()
+
+
+def _cycles_csv(path: Path, curves: dict[str, np.ndarray]) -> None:
+    """A cycles.csv with the given mean curves on side 'both' (and a decoy on side 'r')."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = ["gait_cycle_pct,variable,mean,sd,n_cycles,side"]
+    for var, y in curves.items():
+        rows += [f"{p},{var},{y[p]:.6g},0,10,both" for p in range(101)]
+        rows += [f"{p},{var},99,0,5,r" for p in range(101)]
+    path.write_text("\n".join(rows) + "\n")
+
+
+def test_power_distribution_reads_the_phase_peaks_of_every_model(tmp_path: Path) -> None:
+    from geyer_env.analysis.reference import default_root
+
+    pct = np.arange(101)
+
+    def bump(at: float, height: float) -> np.ndarray:
+        return height * np.exp(-0.5 * ((pct - at) / 4.0) ** 2)
+
+    def model(h1: float, h3: float, knee: float, a2: float) -> dict[str, np.ndarray]:
+        return {"hip_power_W_per_kg": bump(10, h1) + bump(60, h3) - bump(40, 1.0),
+                "knee_power_W_per_kg": bump(20, knee) - bump(55, 2.0),
+                "ankle_power_W_per_kg": bump(52, a2) - bump(30, 0.5)}
+
+    study = tmp_path / "s"
+    for name, args in (("young", (0.5, 3.0, 0.4, 2.0)), ("aged-1.0", (0.8, 2.0, 0.3, 2.5)),
+                       ("aged-1.3", (0.4, 1.0, 0.6, 1.0))):
+        _cycles_csv(study / name / "cycles.csv", model(*args))
+    js = tmp_path / "p.json"
+    r = run("power_distribution.py", str(study), "--json", str(js), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(js.read_text())
+    young = res["rows"][0]["peaks"]["young"]
+    assert young["H1"] == {"W_per_kg": pytest.approx(0.5, abs=1e-3), "at_pct": 10.0}
+    assert young["H3"] == {"W_per_kg": pytest.approx(3.0, abs=1e-3), "at_pct": 60.0}
+    assert young["A2"]["W_per_kg"] == pytest.approx(2.0, abs=1e-3)
+    assert young["K_gen"]["at_pct"] == 20.0
+    assert res["aged_larger_than_young"]["aged-1.0"] == {"H1": 1, "H3": 0, "K_gen": 0, "A2": 1}
+    assert res["aged_larger_than_young"]["aged-1.3"] == {"H1": 0, "H3": 0, "K_gen": 1, "A2": 0}
+    assert "| 1 | young | 0.50 (10 %) | 3.00 (60 %) |" in r.stdout
+    root = default_root()
+    if root is not None:  # the human rows come from the reference files themselves
+        hip = {}
+        with (root / "schreiber2019" / "tidy_C4_self_selected.csv").open() as f:
+            for row in csv.DictReader(f):
+                if row["variable"] == "hip_power_W_per_kg":
+                    hip[int(float(row["gait_cycle_pct"]))] = float(row["mean"])
+        human = res["human"]["humans, self-selected (1.10 m/s)"]
+        assert human["H3"]["W_per_kg"] == pytest.approx(max(hip[p] for p in range(40, 76)))
+        assert 0 < human["H1"]["W_per_kg"] < human["H3"]["W_per_kg"]
+    (study / "aged-1.3" / "cycles.csv").unlink()
+    r = run("power_distribution.py", str(study), cwd=tmp_path)
+    assert r.returncode != 0 and "does not exist" in r.stderr
