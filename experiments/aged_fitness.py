@@ -41,6 +41,10 @@ START = "young-1.3"
 TARGETS = {"young": ("1.3", []), "aged-1.0": ("1.0", ["aged"]), "aged-1.3": ("1.3", ["aged"])}
 
 
+#: a re-adapted set counts only if its walk keeps within this of its target speed [m/s] (the
+#: issue's criterion for the shipped aged sets)
+SPEED_TOL = 0.05
+
 #: how the aged models are re-adapted: "global" (TPE over the space from --start, like the
 #: young one) or "local" (CMA-ES from the young set of the same seed: the aged reflexes adapt
 #: to the aged muscles near the young gait)
@@ -97,7 +101,9 @@ def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: f
         return {"seed": seed, "error": str(e).splitlines()[-1],
                 "optimize_commands": {n: " ".join(c) for n, c in cmds.items()}}
     st = res["spatiotemporal"]
+    off = off_target({n: st[n]["speed_m_s"] for n in TARGETS})
     return {"seed": seed, "confirmed": res["confirmed"], "total": res["total"],
+            "off_target": off,
             "speed_m_s": {n: st[n]["speed_m_s"] for n in TARGETS},
             "cadence_steps_per_min": {n: st[n]["cadence_steps_per_min"] for n in TARGETS},
             "step_length_m": {n: st[n]["step_length_m"] for n in TARGETS},
@@ -105,6 +111,19 @@ def run_seed(seed: int, effort: str, trials: int, trial_duration: float, walk: f
                                   for n in avy.AGED},
             "optimize_commands": {n: " ".join(c) for n, c in cmds.items()},
             "study": str(study_dir / "study.json")}
+
+
+def pooled(rows: list[dict]) -> list[dict]:
+    """The seeds whose trio walked and kept every target speed (within SPEED_TOL): the ones
+    the per-trend consensus pools."""
+    return [r for r in rows if "study" in r and not r.get("off_target")]
+
+
+def off_target(speeds: dict[str, float]) -> dict[str, float]:
+    """The models of ``speeds`` (name -> measured speed [m/s]) off their target by more than
+    SPEED_TOL."""
+    return {n: v for n, v in speeds.items()
+            if abs(v - float(TARGETS[n][0])) > SPEED_TOL + 1e-9}  # +-0.05 inclusive
 
 
 def markdown(rows: list[dict], effort: str) -> str:
@@ -117,8 +136,12 @@ def markdown(rows: list[dict], effort: str) -> str:
             lines.append(f"| {r['seed']} | {r['error']} | | | | |")
             continue
         trio = ("young", "aged-1.0", "aged-1.3")
+        off = r.get("off_target", {})
+        note = ("" if not off else " (off target, not pooled: " + ", ".join(
+            f"{n} {v:.3f} m/s" for n, v in off.items()) + ")")
         lines.append(
-            f"| {r['seed']} | {r['confirmed']['aged-1.0']}/23 | {r['confirmed']['aged-1.3']}/23 "
+            f"| {r['seed']}{note} | {r['confirmed']['aged-1.0']}/23 | "
+            f"{r['confirmed']['aged-1.3']}/23 "
             "| " + " / ".join(f"{r['speed_m_s'][n]:.3f}" for n in trio)
             + " | " + " / ".join(f"{r['cadence_steps_per_min'][n]:.1f}" for n in trio)
             + " | " + " / ".join(f"{r['step_length_m'][n]:.3f}" for n in trio) + " |")
@@ -173,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
                      a.aged_space, a.aged_start)
             for s in a.seeds]
     md = markdown(rows, a.effort)
-    scored = [r for r in rows if "study" in r]
+    scored = pooled(rows)
     if len(scored) > 1:  # per trend: how many seeds confirm it (trend_consensus.py)
         md += "\n\n" + tc.markdown(tc.consensus([tc.load(r["study"]) for r in scored]),
                                     [f"seed {r['seed']}" for r in scored])

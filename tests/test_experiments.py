@@ -116,6 +116,25 @@ def test_aged_fitness_experiment_short(tmp_path: Path) -> None:
     assert "| 3 | aged-1.0 fell at 1.9" in r.stdout
 
 
+def test_aged_fitness_pools_only_trios_that_keep_their_target_speeds() -> None:
+    sys.path.insert(0, str(REPO / "experiments"))
+    import aged_fitness as af
+
+    assert af.off_target({"young": 1.33, "aged-1.0": 1.049, "aged-1.3": 1.2}) == {"aged-1.3": 1.2}
+    assert af.off_target({"young": 1.249, "aged-1.0": 0.95}) == {"young": 1.249}
+    trio = {"speed_m_s": {"young": 1.31, "aged-1.0": 1.322, "aged-1.3": 1.29},
+            "cadence_steps_per_min": {"young": 90.0, "aged-1.0": 91.0, "aged-1.3": 92.0},
+            "step_length_m": {"young": 0.85, "aged-1.0": 0.86, "aged-1.3": 0.84},
+            "confirmed": {"aged-1.0": 9, "aged-1.3": 10}, "study": "s.json"}
+    rows = [{"seed": 1, **trio, "off_target": {}},
+            {"seed": 4, **trio, "off_target": af.off_target(trio["speed_m_s"])},
+            {"seed": 2, "error": "aged-1.0 fell at 2.1 s"}]
+    assert [r["seed"] for r in af.pooled(rows)] == [1]
+    md = af.markdown(rows, "umberger")
+    assert "| 4 (off target, not pooled: aged-1.0 1.322 m/s) | 9/23 | 10/23 |" in md
+    assert "| 2 | aged-1.0 fell at 2.1 s |" in md
+
+
 def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_set(
         tmp_path: Path) -> None:
     import optuna
