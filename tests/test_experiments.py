@@ -352,3 +352,54 @@ def test_power_distribution_reads_the_phase_peaks_of_every_model(tmp_path: Path)
     (study / "aged-1.3" / "cycles.csv").unlink()
     r = run("power_distribution.py", str(study), cwd=tmp_path)
     assert r.returncode != 0 and "does not exist" in r.stderr
+
+
+def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -> None:
+    # a real two-trial study from young-1.3 (trial 0 is the start set itself, which walks at
+    # 1.30 m/s); the survey rebuilds its trials, walks and reads their power bursts
+    import optuna
+
+    db = tmp_path / "young.db"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, "-m", "geyer_env.cli", "optimize", "--study", "ys",
+                        "--storage", f"sqlite:///{db}", "--sampler", "random", "--trials", "2",
+                        "--workers", "1", "--duration", "2", "--target-speed", "1.3",
+                        "--params", "young-1.3", "--seed", "1", "--quiet"],
+                       capture_output=True, text=True, env=env, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "survey"
+    r = run("young_power_survey.py", str(db), "--top", "2", "--duration", "10", "--out",
+            str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "survey.json").read_text())
+    study = optuna.load_study(study_name="ys", storage=f"sqlite:///{db}")
+    best = sorted((t for t in study.trials if t.value is not None),
+                  key=lambda t: (-t.value, t.number))
+    assert [row["trial"] for row in res["rows"]] == [t.number for t in best]
+    start = [row for row in res["rows"] if row["trial"] == 0][0]
+    assert not start["fell"] and abs(start["speed_m_s"] - 1.3) < 0.05
+    walk = out / "ys-t0" / "walk"
+    sys.path.insert(0, str(REPO / "experiments"))
+    import power_distribution as pdist
+
+    assert start["peaks"] == pdist.peaks(pdist.read_curves(walk / "cycles.csv"))
+    hip = max(start["peaks"]["H1"]["W_per_kg"], start["peaks"]["H3"]["W_per_kg"])
+    assert start["hip_to_ankle"] == pytest.approx(hip / start["peaks"]["A2"]["W_per_kg"])
+    assert res["summary"]["n_walked"] == 2 and res["summary"]["n_on_target"] >= 1
+
+
+def test_young_power_survey_summary_ranks_the_ratio() -> None:
+    sys.path.insert(0, str(REPO / "experiments"))
+    import young_power_survey as yps
+
+    rows = [{"fell": False, "speed_m_s": 1.3 + d, "hip_to_ankle": h, "fitness": f,
+             "reflex": {"G_HFL": g, "k_p": 1.0}}
+            for d, h, f, g in ((0.0, 2.0, 80.0, 0.5), (0.02, 0.8, 70.0, 0.1),
+                               (-0.04, 1.5, 75.0, 0.3), (0.2, 0.1, 90.0, 0.0))]
+    rows.append({"fell": True, "fitness": 10.0, "reflex": {"G_HFL": 0.2, "k_p": 1.0}})
+    s = yps.summarise(rows, 1.3)
+    assert (s["n_walked"], s["n_fell"], s["n_on_target"]) == (5, 1, 3)  # 1.5 m/s is off target
+    assert (s["ratio_min"], s["ratio_median"], s["ratio_max"]) == (0.8, 1.5, 2.0)
+    assert s["n_ratio_below_1"] == 1
+    assert s["rho_fitness"] == pytest.approx(1.0) and s["rho_reflex"]["G_HFL"] == pytest.approx(1.0)
+    assert s["rho_reflex"]["k_p"] is None  # constant: no correlation
