@@ -40,7 +40,7 @@ def candidates(db: Path, top: int) -> list[dict]:
     from geyer_env.optimize.study import split_values
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    url = f"sqlite:///{db}"
+    url = f"sqlite:///{db.resolve()}"
     names = optuna.get_all_study_names(url)
     if len(names) != 1:
         raise SystemExit(f"young_power_survey: {db} holds {len(names)} studies, not one")
@@ -60,10 +60,10 @@ def candidates(db: Path, top: int) -> list[dict]:
     return out
 
 
-def walk(c: dict, duration: float, out: Path) -> dict:
-    """Simulate and analyse one candidate; its speed, fall and power bursts."""
-    name = f"{c['study']}-t{c['trial']}"
-    folder = out / name
+def walk(k: int, c: dict, duration: float, out: Path) -> dict:
+    """Simulate and analyse candidate number ``k`` in OUT/kkk-STUDY-tTRIAL (studies of two
+    files may share a name); its speed, fall and power bursts."""
+    folder = out / f"{k:03d}-{c['study']}-t{c['trial']}"
     folder.mkdir(parents=True, exist_ok=True)
     toml = folder / "params.toml"
     toml.write_text(c["params"].to_toml(f"trial {c['trial']} of study {c['study']} ({c['db']})"))
@@ -115,14 +115,14 @@ def summarise(rows: list[dict], target: float) -> dict:
 
 
 def markdown(rows: list[dict], summary: dict, target: float) -> str:
-    lines = ["| study | trial | fitness | speed [m/s] | H1 | H3 | knee | A2 | hip / ankle |",
+    lines = ["| study file | trial | fitness | speed [m/s] | H1 | H3 | knee | A2 | hip / ankle |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["fell"]:
-            lines.append(f"| {r['study']} | {r['trial']} | {r['fitness']:.2f} | fell | | | | | |")
+            lines.append(f"| {r['db']} | {r['trial']} | {r['fitness']:.2f} | fell | | | | | |")
             continue
         pk = r["peaks"]
-        lines.append(f"| {r['study']} | {r['trial']} | {r['fitness']:.2f} | "
+        lines.append(f"| {r['db']} | {r['trial']} | {r['fitness']:.2f} | "
                      f"{r['speed_m_s']:.3f} | " + " | ".join(
                          f"{pk[p]['W_per_kg']:.2f}" for p in pdist.PEAKS)
                      + f" | {r['hip_to_ankle']:.2f} |")
@@ -154,9 +154,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--top and --parallel must be >= 1, --duration > 0")
     out = Path(a.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    cands = [c for db in a.dbs for c in candidates(Path(db).resolve(), a.top)]
+    cands = [c for db in a.dbs for c in candidates(Path(db), a.top)]
     with ThreadPoolExecutor(max_workers=a.parallel) as pool:
-        rows = list(pool.map(lambda c: walk(c, a.duration, out), cands))
+        rows = list(pool.map(lambda kc: walk(*kc, a.duration, out), enumerate(cands)))
     summary = summarise(rows, a.target)
     md = markdown(rows, summary, a.target)
     (out / "survey.md").write_text(md + "\n")

@@ -378,7 +378,7 @@ def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -
     assert [row["trial"] for row in res["rows"]] == [t.number for t in best]
     start = [row for row in res["rows"] if row["trial"] == 0][0]
     assert not start["fell"] and abs(start["speed_m_s"] - 1.3) < 0.05
-    walk = out / "ys-t0" / "walk"
+    walk = next(out.glob("*-ys-t0")) / "walk"
     sys.path.insert(0, str(REPO / "experiments"))
     import power_distribution as pdist
 
