@@ -24,9 +24,7 @@ is H1 in some models and H3 in others; this script separates them.
 
 from __future__ import annotations
 
-import argparse
 import csv
-import json
 import statistics
 import sys
 from pathlib import Path
@@ -131,24 +129,13 @@ def markdown(res: dict, labels: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("studies", nargs="+", help="study folders (with MODEL/cycles.csv)")
-    p.add_argument("--label", action="append", default=None,
-                   help="a label per study, in order (default 1, 2, ...)")
-    p.add_argument("--out", default=None, help="write the markdown here (default: stdout)")
-    p.add_argument("--json", default=None, help="also write the result as JSON here")
+    from runner import studies_arguments, study_labels, write_report
+
+    p = studies_arguments(__doc__)
     a = p.parse_args(argv)
-    labels = a.label or [str(k + 1) for k in range(len(a.studies))]
-    if len(labels) != len(a.studies):
-        p.error(f"{len(labels)} --label for {len(a.studies)} studies")
+    labels = study_labels(p, a, [str(k + 1) for k in range(len(a.studies))])
     res = analyse([Path(s) for s in a.studies])
-    md = markdown(res, labels)
-    if a.out:
-        Path(a.out).write_text(md + "\n")
-    else:
-        print(md)
-    if a.json:
-        Path(a.json).write_text(json.dumps({"labels": labels, **res}, indent=2) + "\n")
+    write_report(markdown(res, labels), {"labels": labels, **res}, a)
     return 0
 
 

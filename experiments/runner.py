@@ -143,6 +143,36 @@ def example_arguments(doc: str, name: str, short_help: str) -> argparse.Argument
     return p
 
 
+def studies_arguments(doc: str, what: str = "the result") -> argparse.ArgumentParser:
+    """The arguments of the scripts that read several studies: STUDY ..., --label (one per
+    study), --out (markdown, default stdout) and --json (``what`` as JSON)."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
+    p.add_argument("studies", nargs="+", help="study folders (or their study.json)")
+    p.add_argument("--label", action="append", default=None, help="a label per study, in order")
+    p.add_argument("--out", default=None, help="write the markdown here (default: stdout)")
+    p.add_argument("--json", default=None, help=f"also write {what} as JSON here")
+    return p
+
+
+def study_labels(p: argparse.ArgumentParser, a: argparse.Namespace,
+                 default: list[str]) -> list[str]:
+    """``--label`` values, or ``default``; a parser error unless there is one per study."""
+    labels = a.label or default
+    if len(labels) != len(a.studies):
+        p.error(f"{len(labels)} --label for {len(a.studies)} studies")
+    return labels
+
+
+def write_report(md: str, data: dict, a: argparse.Namespace) -> None:
+    """The markdown to ``--out`` (or stdout) and ``data`` to ``--json`` if given."""
+    if a.out:
+        Path(a.out).write_text(md + "\n")
+    else:
+        print(md)
+    if a.json:
+        Path(a.json).write_text(json.dumps(data, indent=2) + "\n")
+
+
 def save_figure(fig, path: Path) -> Path:
     """Write a matplotlib figure (110 dpi) and close it."""
     import matplotlib.pyplot as plt

@@ -24,7 +24,6 @@ further forward than its young one and by the others.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -194,24 +193,13 @@ def posture_markdown(p: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("studies", nargs="+", help="study.json files (or their folders)")
-    p.add_argument("--label", action="append", default=None,
-                   help="a label per study, in order (default: the paths)")
-    p.add_argument("--out", default=None, help="write the markdown here (default: stdout)")
-    p.add_argument("--json", default=None, help="also write the pooled result as JSON here")
+    from runner import studies_arguments, study_labels, write_report
+
+    p = studies_arguments(__doc__, "the pooled result")
     a = p.parse_args(argv)
-    labels = a.label or a.studies
-    if len(labels) != len(a.studies):
-        p.error(f"{len(labels)} --label for {len(a.studies)} studies")
+    labels = study_labels(p, a, a.studies)
     res = consensus([load(s) for s in a.studies])
-    md = markdown(res, labels)
-    if a.out:
-        Path(a.out).write_text(md + "\n")
-    else:
-        print(md)
-    if a.json:
-        Path(a.json).write_text(json.dumps({"labels": labels, **res}, indent=2) + "\n")
+    write_report(markdown(res, labels), {"labels": labels, **res}, a)
     return 0
 
 

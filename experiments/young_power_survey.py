@@ -27,9 +27,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import power_distribution as pdist  # noqa: E402
+from aged_fitness import SPEED_TOL  # noqa: E402  (the +-0.05 m/s of a valid gait)
 from runner import run, simulate_cmd  # noqa: E402
-
-SPEED_TOL = 0.05
 
 
 def candidates(db: Path, top: int) -> list[dict]:
