@@ -97,6 +97,11 @@ def test_shipped_table1_space_is_table_i_with_finite_bounds_and_holds_the_start_
     ("[space.G_SOL]\nlow = \"a\"\nhigh = 2.0\n", "must be a finite number"),
     ("[other]\nx = 1\n", "unknown table"),
     ("", "no [space.NAME] tables"),
+    ("drop = [\"theta_ref\"]\n[space.G_SOL]\nlow = 1.0\nhigh = 2.0\n", "needs a base space"),
+    ("base = \"table1\"\ndrop = [\"G_FOO\"]\n", "drop names ['G_FOO']"),
+    ("base = \"table1\"\ndrop = \"theta_ref\"\n", "drop must be a list"),
+    ("base = \"nosuch\"\n", "space 'nosuch' not found"),
+    ("base = \"space.toml\"\n", "nested base spaces"),  # itself: a loop
 ])
 def test_bad_space_files_raise_one_line_config_errors(tmp_path, text, message):
     f = tmp_path / "space.toml"
@@ -104,6 +109,29 @@ def test_bad_space_files_raise_one_line_config_errors(tmp_path, text, message):
     with pytest.raises(ConfigError) as e:
         spc.load(f)
     assert message in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_space_written_as_changes_to_table1_is_table1_with_those_changes(tmp_path):
+    table1 = spc.load("table1").ranges
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "held.toml").write_text('base = "table1"\ndrop = ["theta_ref", "k_d"]\n')
+    (tmp_path / "wide.toml").write_text(  # a base by path, relative to this file, then changes
+        'base = "sub/held.toml"\n[space.k_p]\nlow = 0.5\nhigh = 22.0\n'
+        '[space.G_SOL]\nlow = 0.5\nhigh = 3.0\nlog = true\n')
+    held = spc.load(sub / "held.toml")
+    assert held.ranges == {n: r for n, r in table1.items() if n not in ("theta_ref", "k_d")}
+    wide = spc.load(tmp_path / "wide.toml")
+    assert wide.names == [n for n in pr.REFLEX_NAMES if n not in ("theta_ref", "k_d")]
+    assert wide.ranges["k_p"] == spc.Range(0.5, 22.0) and \
+        wide.ranges["G_SOL"] == spc.Range(0.5, 3.0, True)
+    assert {n: r for n, r in wide.ranges.items() if n not in ("k_p", "G_SOL")} == \
+        {n: r for n, r in held.ranges.items() if n not in ("k_p", "G_SOL")}
+    # the experiments' spaces are such files: Table I without theta_ref, Table I with k_p from 0.5
+    trunk = spc.load(REPO / "experiments" / "spaces" / "trunk-held.toml")
+    assert trunk.ranges == {n: r for n, r in table1.items() if n != "theta_ref"}
+    low = spc.load(REPO / "experiments" / "spaces" / "low-balance-gain.toml")
+    assert low.ranges == {**table1, "k_p": spc.Range(0.5, table1["k_p"].high)}
 
 
 # ----------------------------------------------------------------------------- samplers

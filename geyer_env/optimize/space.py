@@ -17,6 +17,16 @@ numeric fields of the study's conditions (``--condition``), e.g. the device's pe
 
 (``TABLE.FIELD``, ``TABLE[i].FIELD`` or ``NAME:TABLE.FIELD``, see
 :meth:`geyer_env.conditions.ConditionSet.locate`); their starting value is the condition's.
+
+A space may be written as changes to another: ``base`` names it (a shipped name or a file path,
+relative to this file), ``drop`` lists base parameters not searched (they keep the starting
+set's value), and the file's own ``[space.NAME]`` tables add ranges or replace the base's::
+
+    base = "table1"
+    drop = ["theta_ref"]
+    [space.k_p]
+    low = 0.5
+    high = 22.0
 The shipped ``controllers/spaces/table1.toml`` (name ``table1``, the default) holds Table I's
 tolerance ranges with finite bounds for its infinite ones (the file says why).
 
@@ -112,7 +122,40 @@ def load(name_or_path: str | Path = "table1", conditions: Any = None) -> Space:
     from geyer_env.tomlfiles import read
 
     data, path = read(name_or_path, spaces_dir(), "space")
-    return from_mapping(data, source=str(path), conditions=conditions)
+    return from_mapping(data, source=str(path), conditions=conditions, folder=path.parent)
+
+
+#: how many ``base`` files a space may chain (a loop of bases is an error, not a hang)
+MAX_BASES = 8
+
+
+def _base(data: dict[str, Any], source: str, conditions: Any, folder: Path | None,
+          depth: int) -> dict[str, Range]:
+    """The ranges of the ``base`` space minus ``drop`` (empty without a base)."""
+    base, drop = data.get("base"), data.get("drop", [])
+    if not isinstance(drop, list) or not all(isinstance(d, str) for d in drop):
+        raise ConfigError(f"{source}: drop must be a list of parameter names, got {drop!r}")
+    if base is None:
+        if drop:
+            raise ConfigError(f"{source}: drop = {drop} needs a base space (base = \"table1\")")
+        return {}
+    if not isinstance(base, str) or not base:
+        raise ConfigError(f"{source}: base must be a space name or file path, got {base!r}")
+    if depth >= MAX_BASES:
+        raise ConfigError(f"{source}: more than {MAX_BASES} nested base spaces (a loop?)")
+    from geyer_env.tomlfiles import read
+
+    rel = folder / base if folder is not None else None
+    data_b, path = read(rel if rel is not None and rel.is_file() else base, spaces_dir(),
+                        "space")
+    ranges = dict(from_mapping(data_b, str(path), conditions, path.parent, depth + 1).ranges)
+    unknown = [d for d in drop if d not in ranges]
+    if unknown:
+        raise ConfigError(f"{source}: drop names {unknown}, which base '{base}' does not search "
+                          f"({', '.join(ranges)})")
+    for d in drop:
+        del ranges[d]
+    return ranges
 
 
 def _number(where: str, key: str, v: Any) -> float:
@@ -121,14 +164,17 @@ def _number(where: str, key: str, v: Any) -> float:
     return float(v)
 
 
-def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = None) -> Space:
-    """Validate a parsed space file (``{"space": {name: {low, high, log}}}``)."""
-    extra = set(data) - {"space"}
+def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = None,
+                 folder: Path | None = None, depth: int = 0) -> Space:
+    """Validate a parsed space file (``{"space": {name: {low, high, log}}}``, optionally with
+    ``base`` and ``drop``; ``folder``: where a relative ``base`` path is looked up)."""
+    extra = set(data) - {"space", "base", "drop"}
     if extra:
-        raise ConfigError(f"{source}: unknown table(s) {sorted(extra)}; a space file has only "
-                          "[space.NAME] tables")
-    table = data.get("space")
-    if not isinstance(table, dict) or not table:
+        raise ConfigError(f"{source}: unknown table(s) or key(s) {sorted(extra)}; a space file "
+                          "has [space.NAME] tables and optionally base and drop")
+    inherited = _base(data, source, conditions, folder, depth)
+    table = data.get("space", {})
+    if not isinstance(table, dict) or not (table or inherited):
         raise ConfigError(f"{source}: no [space.NAME] tables (e.g. [space.G_SOL] low = 0.97, "
                           "high = 2.17)")
     ranges: dict[str, Range] = {}
@@ -180,7 +226,9 @@ def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = 
         if log and low <= 0:
             raise ConfigError(f"{where}: log = true needs low > 0, got {low:g}")
         ranges[name] = Range(low, high, log)
-    return Space(ranges, source=source)
+    merged = {**inherited, **ranges}
+    order = [n for n in REFLEX_NAMES if n in merged] + [n for n in merged if n not in REFLEX]
+    return Space({n: merged[n] for n in order}, source=source)
 
 
 def check_against_study(space: Space, past: dict[str, FloatDistribution]) -> None:
