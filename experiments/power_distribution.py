@@ -24,7 +24,6 @@ is H1 in some models and H3 in others; this script separates them.
 
 from __future__ import annotations
 
-import csv
 import statistics
 import sys
 from pathlib import Path
@@ -39,20 +38,21 @@ HUMAN = {"humans, self-selected (1.10 m/s)": "tidy_C4_self_selected.csv",
          "humans, fast (1.54 m/s)": "tidy_C5_fast.csv"}
 
 
-def read_curves(path: Path, side: str | None = "both") -> dict[str, list[float]]:
-    """Mean curves (101 values, by % of the cycle) of the power variables of a tidy CSV
-    (a ``cycles.csv`` with its ``side`` column, or a reference file without one)."""
-    curves: dict[str, dict[int, float]] = {}
+def read_curves(path: Path) -> dict[str, list[float]]:
+    """Mean curves (101 values, by % of the cycle) of the power variables of a tidy CSV: a
+    ``cycles.csv`` (both legs pooled) or a reference file (``analysis.reference.load_tidy``)."""
+    from geyer_env.analysis.reference import load_tidy
+    from geyer_env.errors import ConfigError
+
+    try:
+        curves = load_tidy(path).curves
+    except ConfigError as e:
+        raise SystemExit(f"power_distribution: {e}") from None
     wanted = {v for v, _, _ in PEAKS.values()}
-    with path.open(newline="") as f:
-        for r in csv.DictReader(f):
-            if r["variable"] in wanted and (side is None or r.get("side", side) == side):
-                curves.setdefault(r["variable"], {})[int(float(r["gait_cycle_pct"]))] = \
-                    float(r["mean"])
     missing = wanted - set(curves)
     if missing:
         raise SystemExit(f"power_distribution: {path} lacks {', '.join(sorted(missing))}")
-    return {v: [c[p] for p in sorted(c)] for v, c in curves.items()}
+    return {v: [float(x) for x in curves[v][0]] for v in wanted}
 
 
 def peaks(curves: dict[str, list[float]]) -> dict[str, dict[str, float]]:
@@ -74,7 +74,7 @@ def human_peaks(root: Path | None = None) -> dict[str, dict]:
         root = default_root()
     if root is None:
         return {}
-    return {label: peaks(read_curves(root / "schreiber2019" / name, side=None))
+    return {label: peaks(read_curves(root / "schreiber2019" / name))
             for label, name in HUMAN.items() if (root / "schreiber2019" / name).is_file()}
 
 

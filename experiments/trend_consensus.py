@@ -24,7 +24,6 @@ further forward than its young one and by the others.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import statistics
@@ -54,13 +53,13 @@ def trunk_lean(study: dict, model: str) -> float | None:
     v = study["spatiotemporal"].get(model, {}).get("trunk_lean_mean_deg")
     if v is not None:
         return float(v)
-    path = Path(study.get("_dir", ".")) / model / "cycles.csv"
-    if not path.is_file():
+    from runner import mean_cycle
+
+    try:
+        _, mean, _ = mean_cycle(Path(study.get("_dir", ".")) / model, "trunk_forward_lean_deg")
+    except (OSError, KeyError):
         return None
-    with path.open() as f:
-        vals = [float(r["mean"]) for r in csv.DictReader(f)
-                if r["variable"] == "trunk_forward_lean_deg" and r["side"] == "both"]
-    return statistics.fmean(vals) if vals else None
+    return float(mean.mean())
 
 
 def _pearson(x: list[float], y: list[float]) -> float | None:

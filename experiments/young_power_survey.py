@@ -35,8 +35,7 @@ def candidates(db: Path, top: int) -> list[dict]:
     """The ``top`` best completed trials of the one study in ``db``, each with its full set."""
     import optuna
 
-    from geyer_env.controllers import params as pr
-    from geyer_env.optimize.study import split_values
+    from geyer_env.optimize.study import trial_params
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     url = f"sqlite:///{db.resolve()}"
@@ -44,18 +43,14 @@ def candidates(db: Path, top: int) -> list[dict]:
     if len(names) != 1:
         raise SystemExit(f"young_power_survey: {db} holds {len(names)} studies, not one")
     study = optuna.load_study(study_name=names[0], storage=url)
-    a = study.user_attrs
-    start = pr.from_mapping({"reflex": a["start_reflex"], "options": a["start_options"]},
-                            name=a.get("params", "start"))
     done = [t for t in study.get_trials(deepcopy=False,
                                         states=(optuna.trial.TrialState.COMPLETE,))
             if t.value is not None]
     done.sort(key=lambda t: (-t.value, t.number))
     out = []
     for t in done[:top]:
-        params = start.with_values(**split_values(t.params)[0])
         out.append({"study": names[0], "db": str(db), "trial": t.number, "fitness": t.value,
-                    "params": params})
+                    "params": trial_params(study, t)})
     return out
 
 

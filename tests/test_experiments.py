@@ -268,12 +268,12 @@ def test_trend_consensus_relates_the_trends_to_the_trunk_lean(tmp_path: Path) ->
         for n, x in lean.items():
             if table:
                 st[n]["trunk_lean_mean_deg"] = x
-            else:  # a mean cycle whose mean is x
+            else:  # a mean cycle whose mean is x - 1/101 (the same offset for every model)
                 (d / n).mkdir()
                 rows = ["gait_cycle_pct,variable,mean,sd,n_cycles,side"]
                 rows += [f"{p},trunk_forward_lean_deg,{x + (1 if p % 2 else -1)},0,4,both"
-                         for p in range(100)]
-                rows += [f"{p},trunk_forward_lean_deg,99,0,2,r" for p in range(100)]
+                         for p in range(101)]
+                rows += [f"{p},trunk_forward_lean_deg,99,0,2,r" for p in range(101)]
                 (d / n / "cycles.csv").write_text("\n".join(rows) + "\n")
         (d / "study.json").write_text(json.dumps({"trends": trends, "spatiotemporal": st}))
         return d

@@ -724,11 +724,18 @@ def best_params(study: optuna.Study, start: pr.ReflexParams | None = None) \
     if not done:
         raise ConfigError(f"study '{study.study_name}' has no completed trial to export")
     best = max(done, key=lambda t: (t.value, -t.number))
-    a = study.user_attrs
+    return trial_params(study, best, start), best
+
+
+def trial_params(study: optuna.Study, trial: FrozenTrial,
+                 start: pr.ReflexParams | None = None) -> pr.ReflexParams:
+    """A trial's full parameter set: the study's starting set (or ``start``) with the trial's
+    sampled reflex values."""
     if start is None:
+        a = study.user_attrs
         start = pr.from_mapping({"reflex": a["start_reflex"], "options": a["start_options"]},
                                 name=a.get("params", "start"))
-    return start.with_values(**split_values(best.params)[0]), best
+    return start.with_values(**split_values(trial.params)[0])
 
 
 def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | None = None) \
