@@ -16,6 +16,7 @@ from geyer_env.cliargs import (  # noqa: E402 (after MUJOCO_GL)
     gait_measure_kwargs,
     positive,
 )
+from geyer_env.fitness import EFFORTS  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):
@@ -48,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--condition", action="append", default=None, metavar="NAME|FILE",
                    help="apply a condition (shipped name such as aged, exo-ankle, or a TOML "
                         "file); repeat to combine")
-    s.add_argument("--effort", choices=("force", "umberger", "wang"), default="force",
+    s.add_argument("--effort", choices=EFFORTS, default="force",
                    help="effort term of the fitness (default force)")
     add_gait_measure_args(s)
     s.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
@@ -94,9 +95,10 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--export", default=None, help="write the best parameters to this TOML file")
     o.add_argument("--heartbeat", type=int, default=5,
                    help="heartbeat interval of running trials [s] (grace period 3x; default 5)")
-    o.add_argument("--effort", choices=("force", "umberger", "wang"), default="force",
-                   help="effort term of the fitness: the thesis' muscle-force sum (default) or "
-                        "a metabolic model, Umberger 2003 / Wang 2012, as cost of transport")
+    o.add_argument("--effort", choices=EFFORTS, default="force",
+                   help="effort term of the fitness: the thesis' muscle-force sum (default), "
+                        "a metabolic model, Umberger 2003 / Wang 2012, as cost of transport, or "
+                        "the mean squared / cubed muscle activation")
     add_gait_measure_args(o)
     o.add_argument("--no-cutoffs", action="store_true",
                    help="run every trial to the end (default: the thesis' early cut-offs: "

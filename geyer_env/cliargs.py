@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from geyer_env.fitness import HEAD_HEIGHT
+
 
 def positive(name: str):
     """An argparse ``type`` accepting a finite number > 0; errors name the flag ``name``."""
@@ -22,7 +24,8 @@ def positive(name: str):
 
 
 def add_gait_measure_args(p: argparse.ArgumentParser) -> None:
-    """--limit-penalty, --grf-penalty, --grf-max: the optional gait measures of the fitness
+    """--limit-penalty, --grf-penalty, --grf-max, --head-penalty, --head-height: the optional
+    gait measures of the fitness
     (geyer_env.fitness), off by default."""
     p.add_argument("--limit-penalty", type=float, default=0.0, metavar="W",
                    help="weight of the knee-limit measure: mean soft-limit moment of the knees "
@@ -32,8 +35,15 @@ def add_gait_measure_args(p: argparse.ArgumentParser) -> None:
                         "ReactionForceMeasure; default 0: off)")
     p.add_argument("--grf-max", type=float, default=1.5, metavar="BW",
                    help="GRF threshold of --grf-penalty in body weights (default 1.5)")
+    p.add_argument("--head-penalty", type=float, default=0.0, metavar="W",
+                   help="weight of the head's acceleration in g (the head-stability criterion "
+                        "of Veerkamp et al. 2021; default 0: off)")
+    p.add_argument("--head-height", type=float, default=HEAD_HEIGHT, metavar="M",
+                   help="height of the head point above the hip along the trunk [m], in [0, 0.8]"
+                        f" (default {HEAD_HEIGHT:g})")
 
 
 def gait_measure_kwargs(args: argparse.Namespace) -> dict:
     """The Task fields of the gait-measure flags."""
-    return {"w_limit": args.limit_penalty, "w_grf": args.grf_penalty, "grf_max": args.grf_max}
+    return {"w_limit": args.limit_penalty, "w_grf": args.grf_penalty, "grf_max": args.grf_max,
+            "w_head": args.head_penalty, "head_height": args.head_height}

@@ -38,7 +38,7 @@ from geyer_env.controllers import params as pr
 from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import Task
+from geyer_env.fitness import HEAD_HEIGHT, Task
 from geyer_env.model import diverged
 from geyer_env.simulation import Simulation
 
@@ -53,7 +53,9 @@ class WalkerEnv(gym.Env):
                  w_speed: float = 0.3, w_effort: float = 0.2, render_mode: str | None = None,
                  width: int = 640, height: int = 480, contact: str = "mujoco",
                  cutoffs: Cutoffs = OFF, conditions: object = None, seed: int = 0,
-                 w_limit: float = 0.0, w_grf: float = 0.0, grf_max: float = 1.5) -> None:
+                 w_limit: float = 0.0, w_grf: float = 0.0, grf_max: float = 1.5,
+                 effort: str = "force", w_head: float = 0.0,
+                 head_height: float = HEAD_HEIGHT) -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
@@ -64,8 +66,9 @@ class WalkerEnv(gym.Env):
             raise ConfigError(f"render size {width}x{height} is outside 16..1280 x 16..720 "
                               "(the model's offscreen buffer)")
         self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
-                         w_speed=w_speed, w_effort=w_effort, w_limit=w_limit, w_grf=w_grf,
-                         grf_max=grf_max)
+                         w_speed=w_speed, w_effort=w_effort, effort=effort, w_limit=w_limit,
+                         w_grf=w_grf, grf_max=grf_max, w_head=w_head,
+                         head_height=head_height)
         self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact,
                               cutoffs=cutoffs, conditions=conditions, seed=seed)
         self.render_mode = render_mode
@@ -102,7 +105,7 @@ class WalkerEnv(gym.Env):
     def _sense(self) -> None:
         s, d, b = self.sim, self.sim.data, self.sim.biped
         mujoco.mj_step1(s.model, d)
-        kn.sense(d.qpos, d.qvel, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
+        kn.sense(d.qpos, d.qvel, d.qacc, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
                  d.subtree_com, s.model.body_mass, b.index, s.mus, s.geometry, s.l_mtu_ref,
                  s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment, self._lm, s.cp,
                  s.cstate, self._cwork)

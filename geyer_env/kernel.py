@@ -35,12 +35,16 @@ from geyer_env.controllers.reflex import (
     reflex_step,
 )
 from geyer_env.fitness import (
+    ACTIVATION_POWER,
     T_BODY_MASS,
     T_EFFORT_KIND,
+    T_G,
+    T_HEAD_HEIGHT,
     T_POWER_NORM,
     T_W_GRF,
     T_W_LIMIT,
     gait_measures,
+    head_acceleration,
     step_reward,
 )
 from geyer_env.joint_limits import soft_limit_torque
@@ -81,7 +85,10 @@ A_W_EXO_POS = 152  # 2 positive device work per leg since the start [J]
 A_PHASE = 154     # 2 gait phase per leg [% stride] as the device sees it (-1: none yet)
 A_PUSH = 156      # horizontal external force on the HAT [N]
 A_R_GAIT = 157    # penalty of the optional gait measures (fitness.gait_measures) this step
-N_AUX = 158
+A_HAT_ACC = 158   # 3 hip (HAT origin) acceleration x, z [m/s^2] and trunk pitch acceleration
+#                   [rad/s^2], MuJoCo's qacc of the step before (its last mj_step2)
+A_HEAD_ACC = 161  # |a| of the head point (fitness.head_acceleration, Task.head_height) [m/s^2]
+N_AUX = 162
 
 FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration",
                 "cutoff_posture", "cutoff_hip_window", "cutoff_touchdown_angle",
@@ -96,8 +103,8 @@ CONTACT_N = 1.0
 
 
 @njit(cache=True)
-def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass, idx,
-          mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
+def sense(qpos, qvel, qacc, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass,
+          idx, mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
           cwork) -> None:
     """Fill ``obs`` and the sensing part of ``aux`` from the current state; set aux[A_DONE].
 
@@ -198,6 +205,8 @@ def sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, bod
     aux[A_HIP + 1] = qpos[idx[I_QPOS + 1]]
     aux[A_HIP + 2] = qvel[idx[I_DOF]]
     aux[A_HIP + 3] = qvel[idx[I_DOF + 1]]
+    for k in range(3):
+        aux[A_HAT_ACC + k] = qacc[idx[I_DOF + k]]
 
     # termination
     code = 0
@@ -379,19 +388,29 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         mstate[0, i] = a + dt * (stim[i] - a) / tau
         mstate[1, i] = mstate[1, i] + dt * aux[A_VCE + i]
 
-    kind = task[T_EFFORT_KIND]
-    if kind == 0.0:
+    kind = int(task[T_EFFORT_KIND])
+    if kind == 0:
         effort = aux[A_EFFORT]
-    elif kind == 1.0:
+    elif kind == 1:
         effort = e_umb / task[T_POWER_NORM]
-    else:
+    elif kind == 2:
         effort = e_wang / task[T_POWER_NORM]
+    else:  # mean A^p over the 14 muscles, this step's activations (before the update)
+        p = ACTIVATION_POWER[kind]
+        effort = 0.0
+        for i in range(14):
+            effort += aux[A_ACT + i] ** p
+        effort /= 14.0
+    ahx, ahz = head_acceleration(aux[A_HAT_ACC], aux[A_HAT_ACC + 1], obs[ob.THETA],
+                                 obs[ob.DTHETA], aux[A_HAT_ACC + 2], task[T_HEAD_HEIGHT])
+    aux[A_HEAD_ACC] = math.sqrt(ahx * ahx + ahz * ahz)
     lam = gam = 0.0
     if task[T_W_LIMIT] > 0.0 or task[T_W_GRF] > 0.0:
         lam, gam = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
                                  aux[A_GRF + 1] + aux[A_GRF + 3], aux[A_GRF + 5] + aux[A_GRF + 7],
                                  task)
-    r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam)
+    r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam,
+                                                aux[A_HEAD_ACC] / task[T_G])
     aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r
     aux[A_R_ALIVE] = alive
@@ -464,7 +483,7 @@ MJ_STEP2 = _MjFunction("mj_step2")
 
 
 @njit(cache=True)
-def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordata, xpos,
+def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sensordata, xpos,
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
               limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
@@ -487,8 +506,8 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, sensordat
         k = k0 + s
         t = k * dt
         step1(m_ptr, d_ptr)
-        sense(qpos, qvel, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass, idx,
-              mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
+        sense(qpos, qvel, qacc, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass,
+              idx, mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
               cwork)
         if aux[A_DONE] == 0.0:
             cut = check_cutoffs(obs, qpos, aux, t, kp, kstate, idx)

@@ -40,4 +40,5 @@ def aux_names() -> list[str]:
     out += [f"gait_phase_{leg}_pct" for leg in LEGS]
     out += ["push_force_N"]
     out += ["penalty_gait"]
+    out += ["hip_ax_m_s2", "hip_az_m_s2", "trunk_ddtheta_rad_s2", "head_acc_m_s2"]
     return out

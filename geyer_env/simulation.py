@@ -194,7 +194,7 @@ class Simulation:
             grf_view = load_full[done:] if record else load_full
             steps, code, ret = kn.run_steps(
                 kn.MJ_STEP1, kn.MJ_STEP2, m._address, d._address, n, done, self.dt,
-                d.qpos, d.qvel, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
+                d.qpos, d.qvel, d.qacc, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
                 d.subtree_com, m.body_mass, d.qfrc_applied, b.index,
                 self.mus, self.geometry, self.l_mtu_ref, self.mstate, b.body_weight,
                 b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,

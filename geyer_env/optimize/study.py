@@ -46,7 +46,7 @@ from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env.controllers import params as pr
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import GAIT_MEASURE_FIELDS, Task
+from geyer_env.fitness import GAIT_MEASURE_FIELDS, HEAD_HEIGHT, Task
 from geyer_env.optimize import samplers as sm
 from geyer_env.optimize import space as spc
 
@@ -81,6 +81,8 @@ class Config:
     w_limit: float = 0.0     # fitness gait measures (geyer_env.fitness)
     w_grf: float = 0.0
     grf_max: float = 1.5
+    w_head: float = 0.0
+    head_height: float = HEAD_HEIGHT
 
 
 # --------------------------------------------------------------------------- storage
@@ -450,7 +452,8 @@ def _task(cfg: Config) -> Task:
     if not (0.0 < cfg.duration <= 3600.0):
         raise ConfigError(f"--duration {cfg.duration:g} s is outside (0, 3600]")
     return Task(target_speed=cfg.target_speed, duration=cfg.duration, effort=cfg.effort,
-                w_limit=cfg.w_limit, w_grf=cfg.w_grf, grf_max=cfg.grf_max)
+                w_limit=cfg.w_limit, w_grf=cfg.w_grf, grf_max=cfg.grf_max, w_head=cfg.w_head,
+                head_height=cfg.head_height)
 
 
 def _check_config(cfg: Config) -> None:
@@ -596,7 +599,8 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                                                   "options": start.options},
                 start_name=start.name,
                 task=(task.target_speed, task.duration, task.w_speed, task.w_effort,
-                      task.effort, task.w_limit, task.w_grf, task.grf_max),
+                      task.effort, task.w_limit, task.w_grf, task.grf_max, task.w_head,
+                      task.head_height),
                 cutoffs=_cutoffs(cfg).to_dict(), conditions=conditions.records(),
                 condition_seed=int(study.user_attrs.get("condition_seed", cfg.seed)))
     c = counts(study)
@@ -751,7 +755,8 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               f" starting set '{a.get('params')}', sampler {best.user_attrs.get('sampler', '?')}"
               f", model {a.get('model_version')}\n"
               f"fitness: effort {a.get('effort', 'force')}, gait measures w_limit "
-              f"{gm['w_limit']:g} w_grf {gm['w_grf']:g} grf_max {gm['grf_max_bw']:g} BW; "
+              f"{gm['w_limit']:g} w_grf {gm['w_grf']:g} grf_max {gm['grf_max_bw']:g} BW "
+              f"w_head {gm['w_head']:g} head_height {gm['head_height_m']:g} m; "
               "conditions ["
               + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}")
     path.parent.mkdir(parents=True, exist_ok=True)
