@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import power_distribution as pdist  # noqa: E402
 from aged_fitness import SPEED_TOL  # noqa: E402  (the +-0.05 m/s of a valid gait)
-from runner import run, simulate_cmd  # noqa: E402
+from runner import mean_cycle, run, simulate_cmd  # noqa: E402
 
 
 def candidates(db: Path, top: int) -> list[dict]:
@@ -71,10 +71,16 @@ def walk(k: int, c: dict, duration: float, out: Path) -> dict:
     metrics = json.loads((folder / "walk" / "metrics.json").read_text())
     pk = pdist.peaks(pdist.read_curves(folder / "walk" / "cycles.csv"))
     hip = max(pk["H1"]["W_per_kg"], pk["H3"]["W_per_kg"])
-    row.update(speed_m_s=metrics["speed_m_s"], trunk_lean_mean_deg=metrics.get(
-        "trunk_lean_mean_deg"), peaks=pk,
-        hip_to_ankle=hip / pk["A2"]["W_per_kg"] if pk["A2"]["W_per_kg"] > 0 else None)
+    row.update(speed_m_s=metrics["speed_m_s"], peaks=pk,
+               hip_to_ankle=hip / pk["A2"]["W_per_kg"] if pk["A2"]["W_per_kg"] > 0 else None,
+               grf_vertical_peak_bw=float(mean_cycle(folder / "walk", "grf_vertical_BW")[1].max()),
+               **{k: metrics.get(k) for k in GAIT_KEYS})
     return row
+
+
+#: What else of a walk's metrics.json the survey keeps: how it looks next to adults' gait.
+GAIT_KEYS = ("trunk_lean_mean_deg", "cadence_steps_per_min", "step_length_m",
+             "head_acc_rms_ap_m_s2", "head_acc_rms_vertical_m_s2")
 
 
 def _ranks(x: list[float]) -> list[float]:
@@ -99,6 +105,8 @@ def summarise(rows: list[dict], target: float) -> dict:
     if not ok:
         return res
     ratio = [r["hip_to_ankle"] for r in ok]
+    res["median"] = {k: statistics.median(r[k] for r in ok) for k in
+                     ("grf_vertical_peak_bw", *GAIT_KEYS) if all(r.get(k) is not None for r in ok)}
     res.update(ratio_min=min(ratio), ratio_median=statistics.median(ratio), ratio_max=max(ratio),
                n_ratio_below_1=sum(x < 1.0 for x in ratio),
                rho_fitness=spearman(ratio, [r["fitness"] for r in ok]),
@@ -109,17 +117,21 @@ def summarise(rows: list[dict], target: float) -> dict:
 
 
 def markdown(rows: list[dict], summary: dict, target: float) -> str:
-    lines = ["| study file | trial | fitness | speed [m/s] | H1 | H3 | knee | A2 | hip / ankle |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| study file | trial | fitness | speed [m/s] | H1 | H3 | knee | A2 | hip / ankle "
+             "| cadence [1/min] | GRF peak [BW] | head AP / V [m/s^2] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["fell"]:
-            lines.append(f"| {r['db']} | {r['trial']} | {r['fitness']:.2f} | fell | | | | | |")
+            lines.append(f"| {r['db']} | {r['trial']} | {r['fitness']:.2f} | fell "
+                         "| | | | | | | | |")
             continue
         pk = r["peaks"]
         lines.append(f"| {r['db']} | {r['trial']} | {r['fitness']:.2f} | "
                      f"{r['speed_m_s']:.3f} | " + " | ".join(
                          f"{pk[p]['W_per_kg']:.2f}" for p in pdist.PEAKS)
-                     + f" | {r['hip_to_ankle']:.2f} |")
+                     + f" | {r['hip_to_ankle']:.2f} | {r['cadence_steps_per_min']:.1f} | "
+                     f"{r['grf_vertical_peak_bw']:.2f} | {_opt(r['head_acc_rms_ap_m_s2'])} / "
+                     f"{_opt(r['head_acc_rms_vertical_m_s2'])} |")
     s = summary
     lines += ["", f"Walked {s['n_walked']}, fell {s['n_fell']}, within {SPEED_TOL} m/s of "
               f"{target} m/s: {s['n_on_target']}."]
@@ -131,8 +143,13 @@ def markdown(rows: list[dict], summary: dict, target: float) -> str:
                   "rank correlation with the fitness: "
                   + ("–" if s["rho_fitness"] is None else f"{s['rho_fitness']:+.2f}") + ".",
                   "Largest rank correlations with reflex parameters: "
-                  + ", ".join(f"{n} {v:+.2f}" for v, n in rho) + "."]
+                  + ", ".join(f"{n} {v:+.2f}" for v, n in rho) + ".",
+                  "Medians: " + ", ".join(f"{k} {v:.2f}" for k, v in s["median"].items()) + "."]
     return "\n".join(lines)
+
+
+def _opt(x: float | None) -> str:
+    return "–" if x is None else f"{x:.2f}"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -240,6 +240,32 @@ def test_trunk_posture_follows_the_balance_set_point(walk: Path, analysed: dict,
     assert lean < analysed["trunk_lean_mean_deg"] - 0.3
 
 
+def test_head_accelerations_agree_with_the_kernel_and_need_their_columns(walk: Path,
+                                                                          analysed: dict,
+                                                                          tmp_path: Path):
+    # analyze rebuilds the head point's acceleration from the recorded hip and trunk
+    # accelerations; the kernel recorded its magnitude: AP^2 + vertical^2 = mean |a|^2
+    header, data = read_csv(walk / "timeseries.csv")
+    t = data[:, header.index("time")]
+    t0, t1 = analysed["analysis_window_s"]
+    window = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
+    mag = data[window, header.index("head_acc_m_s2")]
+    ap, vert = analysed["head_acc_rms_ap_m_s2"], analysed["head_acc_rms_vertical_m_s2"]
+    assert analysed["head_acc_height_m"] == 0.65
+    assert ap ** 2 + vert ** 2 == pytest.approx(np.mean(mag ** 2), rel=0.02)
+    assert ap > 0.3 and vert > 0.3
+    # a run recorded before these columns existed: the keys are there, with no value
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "summary.json").write_text((walk / "summary.json").read_text())
+    keep = [i for i, c in enumerate(header) if c not in ("hip_ax_m_s2", "head_acc_m_s2")]
+    np.savetxt(old / "timeseries.csv", data[:, keep], delimiter=",",
+               header=",".join(header[i] for i in keep), comments="")
+    assert main(["analyze", str(old), "--no-figures"]) == 0
+    m = json.loads((old / "metrics.json").read_text())
+    assert m["head_acc_rms_ap_m_s2"] is None and m["trunk_lean_mean_deg"] is not None
+
+
 def test_23_peak_metrics(analysed: dict):
     p = analysed["peaks"]
     assert len(p) == 23 == len(PEAK_DEFS)

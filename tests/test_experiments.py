@@ -386,6 +386,13 @@ def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -
     hip = max(start["peaks"]["H1"]["W_per_kg"], start["peaks"]["H3"]["W_per_kg"])
     assert start["hip_to_ankle"] == pytest.approx(hip / start["peaks"]["A2"]["W_per_kg"])
     assert res["summary"]["n_walked"] == 2 and res["summary"]["n_on_target"] >= 1
+    # the gait measures next to adults': from the walk's own metrics and mean cycle
+    metrics = json.loads((walk / "metrics.json").read_text())
+    for key in ("cadence_steps_per_min", "step_length_m", "head_acc_rms_ap_m_s2"):
+        assert start[key] == metrics[key] is not None
+    grf = [float(row["mean"]) for row in csv.DictReader((walk / "cycles.csv").open())
+           if row["variable"] == "grf_vertical_BW" and row["side"] == "both"]
+    assert start["grf_vertical_peak_bw"] == max(grf) > 1.0
 
 
 def test_young_power_survey_summary_ranks_the_ratio() -> None:

@@ -78,6 +78,31 @@ def posture(curves: Curves) -> dict[str, float]:
             "trunk_lean_rom_deg": float(lean.max() - lean.min())}
 
 
+HEAD_COLUMNS = ("hip_ax_m_s2", "hip_az_m_s2", "trunk_ddtheta_rad_s2", "obs_theta", "obs_dtheta")
+
+
+def head_stability(run: Run, cycles: list[list[Cycle]]) -> dict[str, float | None]:
+    """Root-mean-square head acceleration over the analysed cycles [m/s^2], the trunk
+    accelerometry measure of gait labs (e.g. Menz et al. 2003): ``head_acc_rms_ap_m_s2``
+    (forward-backward) and ``head_acc_rms_vertical_m_s2``, of the HAT point
+    ``head_acc_height_m`` above the hip (the run's head height, fitness.HEAD_HEIGHT unless its
+    fitness set one), from the recorded hip and trunk accelerations
+    (fitness.head_acceleration); None for a run recorded without them."""
+    from geyer_env.fitness import HEAD_HEIGHT, head_acceleration
+
+    h = float((run.summary.get("gait_measures") or {}).get("head_height_m", HEAD_HEIGHT))
+    out: dict[str, float | None] = {"head_acc_height_m": h, "head_acc_rms_ap_m_s2": None,
+                                    "head_acc_rms_vertical_m_s2": None}
+    if not all(run.has(c) for c in HEAD_COLUMNS):
+        return out
+    i0, i1 = cycles[0][0].start, cycles[0][-1].end
+    cols = [run.column(c)[i0:i1] for c in HEAD_COLUMNS]
+    ax, az = np.vectorize(head_acceleration)(cols[0], cols[1], cols[3], cols[4], cols[2], h)
+    out["head_acc_rms_ap_m_s2"] = float(np.sqrt(np.mean(ax * ax)))
+    out["head_acc_rms_vertical_m_s2"] = float(np.sqrt(np.mean(az * az)))
+    return out
+
+
 def symmetry_index(r: float, l: float) -> float | None:
     """100 x (r - l) / mean(r, l), in %; None where the mean is 0."""
     m = 0.5 * (r + l)

@@ -62,6 +62,7 @@ class Analysis:
         self.curves = me.cycle_curves(self.run, self.cycles)
         self.spatiotemporal = me.spatiotemporal(self.run, self.events, self.cycles)
         self.posture = me.posture(self.curves)
+        self.head = me.head_stability(self.run, self.cycles)
         self.peaks = me.peak_metrics(self.curves, self.run.body_mass)
         self.peaks_per_leg = {s: {k: v["value"] for k, v in
                                   me.peak_metrics(self.curves, self.run.body_mass, s).items()}
@@ -123,6 +124,7 @@ def analyze(run_dir: str | Path, reference: str | Path | None = None,
         "conventions": CONVENTIONS,
         **a.spatiotemporal,
         **a.posture,
+        **a.head,
         "toe_off_pct": a.curves.toe_off_pct,
         "peaks": a.peaks,
         "peaks_per_leg": a.peaks_per_leg,
