@@ -35,6 +35,7 @@ import trend_consensus as tc  # noqa: E402
 from runner import optimize_cmd, run_all  # noqa: E402
 
 from geyer_env.cliargs import add_gait_measure_args  # noqa: E402
+from geyer_env.fitness import EFFORTS  # noqa: E402
 
 START = "young-1.3"
 #: run name of the study -> (target speed [m/s], conditions)
@@ -150,7 +151,7 @@ def markdown(rows: list[dict], effort: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--effort", default="umberger", choices=("force", "umberger", "wang"))
+    p.add_argument("--effort", default="umberger", choices=EFFORTS)
     p.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     p.add_argument("--trials", type=int, default=800, help="trials per study (default 800)")
     p.add_argument("--trial-duration", type=float, default=20.0,
@@ -185,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         measures["--limit-penalty"] = a.limit_penalty
     if a.grf_penalty:
         measures.update({"--grf-penalty": a.grf_penalty, "--grf-max": a.grf_max})
+    if a.head_penalty:
+        measures.update({"--head-penalty": a.head_penalty, "--head-height": a.head_height})
     out = Path(a.out).resolve()
     if a.aged_start and a.readapt == "local":
         p.error("--aged-start is for --readapt global (local starts from the young set)")

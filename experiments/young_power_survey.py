@@ -74,13 +74,17 @@ def walk(k: int, c: dict, duration: float, out: Path) -> dict:
     row.update(speed_m_s=metrics["speed_m_s"], peaks=pk,
                hip_to_ankle=hip / pk["A2"]["W_per_kg"] if pk["A2"]["W_per_kg"] > 0 else None,
                grf_vertical_peak_bw=float(mean_cycle(folder / "walk", "grf_vertical_BW")[1].max()),
-               **{k: metrics.get(k) for k in GAIT_KEYS})
+               **{k: metrics.get(k) for k in GAIT_KEYS},
+               **{k: metrics["peaks"][m]["value"] for k, m in PEAK_KEYS.items()})
     return row
 
 
 #: What else of a walk's metrics.json the survey keeps: how it looks next to adults' gait.
 GAIT_KEYS = ("trunk_lean_mean_deg", "cadence_steps_per_min", "step_length_m",
              "head_acc_rms_ap_m_s2", "head_acc_rms_vertical_m_s2")
+#: ... and of its 23 peak metrics (key in the survey: metric name).
+PEAK_KEYS = {"hip_rom_deg": "hip_range_of_motion",
+             "knee_swing_flexion_deg": "knee_peak_flexion_swing"}
 
 
 def _ranks(x: list[float]) -> list[float]:
@@ -105,8 +109,9 @@ def summarise(rows: list[dict], target: float) -> dict:
     if not ok:
         return res
     ratio = [r["hip_to_ankle"] for r in ok]
-    res["median"] = {k: statistics.median(r[k] for r in ok) for k in
-                     ("grf_vertical_peak_bw", *GAIT_KEYS) if all(r.get(k) is not None for r in ok)}
+    res["median"] = {k: statistics.median(r[k] for r in ok)
+                     for k in ("grf_vertical_peak_bw", *GAIT_KEYS, *PEAK_KEYS)
+                     if all(r.get(k) is not None for r in ok)}
     res.update(ratio_min=min(ratio), ratio_median=statistics.median(ratio), ratio_max=max(ratio),
                n_ratio_below_1=sum(x < 1.0 for x in ratio),
                rho_fitness=spearman(ratio, [r["fitness"] for r in ok]),
@@ -118,18 +123,19 @@ def summarise(rows: list[dict], target: float) -> dict:
 
 def markdown(rows: list[dict], summary: dict, target: float) -> str:
     lines = ["| study file | trial | fitness | speed [m/s] | H1 | H3 | knee | A2 | hip / ankle "
-             "| cadence [1/min] | GRF peak [BW] | head AP / V [m/s^2] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| hip ROM [deg] | cadence [1/min] | GRF peak [BW] | head AP / V [m/s^2] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["fell"]:
             lines.append(f"| {r['db']} | {r['trial']} | {r['fitness']:.2f} | fell "
-                         "| | | | | | | | |")
+                         "| | | | | | | | | |")
             continue
         pk = r["peaks"]
         lines.append(f"| {r['db']} | {r['trial']} | {r['fitness']:.2f} | "
                      f"{r['speed_m_s']:.3f} | " + " | ".join(
                          f"{pk[p]['W_per_kg']:.2f}" for p in pdist.PEAKS)
-                     + f" | {r['hip_to_ankle']:.2f} | {r['cadence_steps_per_min']:.1f} | "
+                     + f" | {r['hip_to_ankle']:.2f} | {r['hip_rom_deg']:.1f} | "
+                     f"{r['cadence_steps_per_min']:.1f} | "
                      f"{r['grf_vertical_peak_bw']:.2f} | {_opt(r['head_acc_rms_ap_m_s2'])} / "
                      f"{_opt(r['head_acc_rms_vertical_m_s2'])} |")
     s = summary

@@ -394,7 +394,7 @@ def test_env_with_reflex_policy_reproduces_the_fast_path_with_conditions(tmp_pat
     # what act() writes (stimulations, torques, reward, metabolics, every condition output)
     slots = np.r_[kn.A_STIM:kn.A_STIM + 14, kn.A_TAU_M:kn.A_TAU_LIM + 6,
                   kn.A_REWARD:kn.A_R_EFFORT + 1, kn.A_MET_UMB, kn.A_MET_WANG,
-                  kn.A_SPAS:kn.N_AUX]
+                  kn.A_SPAS:kn.A_HAT_ACC, kn.A_HEAD_ACC]  # (A_HAT_ACC: sense's, of the next step)
     while not done:
         seen.append(obs)
         obs, reward, terminated, truncated, _ = env.step(policy(obs))

@@ -390,6 +390,7 @@ def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -
     metrics = json.loads((walk / "metrics.json").read_text())
     for key in ("cadence_steps_per_min", "step_length_m", "head_acc_rms_ap_m_s2"):
         assert start[key] == metrics[key] is not None
+    assert start["hip_rom_deg"] == metrics["peaks"]["hip_range_of_motion"]["value"]
     grf = [float(row["mean"]) for row in csv.DictReader((walk / "cycles.csv").open())
            if row["variable"] == "grf_vertical_BW" and row["side"] == "both"]
     assert start["grf_vertical_peak_bw"] == max(grf) > 1.0
