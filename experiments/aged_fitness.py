@@ -1,9 +1,10 @@
 """Does the fitness decide the aged-versus-young trends? Re-adapt all three models with one
 effort term and several optimiser seeds, then score each seed's trio on the 23 trends.
 
-    python experiments/aged_fitness.py [--effort umberger] [--seeds 1 2] [--trials 800]
-                                       [--trial-duration 20] [--walk 60]
+    python experiments/aged_fitness.py [--effort umberger|activation2|...] [--seeds 1 2]
+                                       [--trials 800] [--trial-duration 20] [--walk 60]
                                        [--limit-penalty W] [--grf-penalty W] [--grf-max BW]
+                                       [--head-penalty W] [--head-height M]
                                        [--start young-1.3] [--out runs/aged_fitness] [--short]
                                        [--readapt global|local] [--aged-condition NAME ...]
                                        [--aged-start PARAMS] [--aged-space SPACE]
@@ -11,7 +12,8 @@ effort term and several optimiser seeds, then score each seed's trio on the 23 t
 For each seed: three ``geyer-gait optimize`` studies from ``--start`` (default ``young-1.3``;
 TPE, Table I space, one worker, so a study is reproducible from its seed): young at 1.3 m/s
 healthy, aged at 1.0 and 1.3 m/s under ``--condition aged``, all with the same ``--effort``
-and gait measures (``--limit-penalty``, ``--grf-penalty``: geyer_env.fitness); then the
+and gait measures (``--limit-penalty``, ``--grf-penalty``, ``--head-penalty``:
+geyer_env.fitness); then the
 aged-versus-young study (``aged_vs_young.run_study``, ``--walk`` s walks) on the exported sets.
 Hypothesis tests change only the aged studies: ``--aged-condition`` adds conditions to
 ``aged``, ``--aged-start`` gives them another start set and ``--aged-space`` another search
