@@ -38,7 +38,7 @@ from numba import njit
 
 # Layout of the task vector handed to the kernel.
 (T_TARGET_SPEED, T_DURATION, T_W_SPEED, T_W_EFFORT, T_EFFORT_KIND, T_POWER_NORM, T_BODY_MASS,
- T_W_LIMIT, T_W_GRF, T_GRF_MAX, T_BODY_WEIGHT, T_W_HEAD, T_HEAD_HEIGHT, T_G) = range(14)
+ T_W_LIMIT, T_W_GRF, T_GRF_MAX, T_BODY_WEIGHT, T_W_HEAD, T_HEAD_HEIGHT) = range(13)
 #: Effort terms: the thesis' muscle-force proxy, a metabolic model (geyer_env.metabolics), or
 #: the mean squared / cubed activation.
 EFFORTS = ("force", "umberger", "wang", "activation2", "activation3")
@@ -100,7 +100,7 @@ class Task:
                          float(EFFORTS.index(self.effort)),
                          body_mass * g * self.target_speed, body_mass,
                          self.w_limit, self.w_grf, self.grf_max, body_mass * g,
-                         self.w_head, self.head_height, g])
+                         self.w_head, self.head_height])
 
 
 @njit(cache=True)

@@ -37,8 +37,8 @@ from geyer_env.controllers.reflex import (
 from geyer_env.fitness import (
     ACTIVATION_POWER,
     T_BODY_MASS,
+    T_BODY_WEIGHT,
     T_EFFORT_KIND,
-    T_G,
     T_HEAD_HEIGHT,
     T_POWER_NORM,
     T_W_GRF,
@@ -409,8 +409,8 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         lam, gam = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
                                  aux[A_GRF + 1] + aux[A_GRF + 3], aux[A_GRF + 5] + aux[A_GRF + 7],
                                  task)
-    r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam,
-                                                aux[A_HEAD_ACC] / task[T_G])
+    eta = aux[A_HEAD_ACC] * task[T_BODY_MASS] / task[T_BODY_WEIGHT]  # |a_head| / g
+    r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam, eta)
     aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r
     aux[A_R_ALIVE] = alive
