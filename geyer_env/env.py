@@ -147,7 +147,7 @@ class WalkerEnv(gym.Env):
                self._no_buf, self._no_gait, b.joint_inertia, s.limits,
                bool(s.params.options["joint_limit_damping_cap"]), d.qfrc_applied, b.index,
                self._task_vec, s.met, s.kcond.cmus, s.kcond.cdev, s.cst, s.hbuf,
-               d.xfrc_applied)
+               d.xfrc_applied, True)
         kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos, d.xfrc_applied,
                          b.index)
         reward = float(s.aux[kn.A_REWARD])

@@ -48,7 +48,15 @@ from geyer_env.fitness import (
     step_reward,
 )
 from geyer_env.joint_limits import soft_limit_torque
-from geyer_env.metabolics import BASAL_UMBERGER, BASAL_WANG, muscle_rates
+from geyer_env.metabolics import (
+    BASAL_UMBERGER,
+    BASAL_WANG,
+    MET_BOTH,
+    MET_NONE,
+    MET_UMBERGER,
+    MET_WANG,
+    muscle_rates,
+)
 from geyer_env.model import I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
 from geyer_env.muscles import P_FMAX, P_LOPT, P_TAU_ACT, P_TAU_DEACT, ce_velocity, mtu_geometry
 
@@ -74,8 +82,8 @@ A_R_SPEED = 122
 A_R_EFFORT = 123
 A_EFFORT = 124    # mean F_MTU/F_max over the 14 muscles
 A_DONE = 125      # 0 = running, else a FALL_REASONS index
-A_MET_UMB = 126   # whole-body metabolic rate, Umberger 2003 (incl. basal) [W]
-A_MET_WANG = 127  # whole-body metabolic rate, Wang 2012 (incl. basal) [W]
+A_MET_UMB = 126   # whole-body metabolic rate, Umberger 2003 (incl. basal) [W]; NaN on a step
+A_MET_WANG = 127  # Wang 2012 (incl. basal) [W]   that neither records nor scores it (act)
 # conditions (geyer_env.conditions); left at their reset values when no condition uses them
 A_SPAS = 128      # 14 spasticity random factor r applied to the stimulation (1 = none)
 A_TAU_EXO = 142   # 6 device torque per joint (ankle, knee, hip; right then left) [N m], Geyer sign
@@ -337,9 +345,13 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
 @njit(cache=True)
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
         dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus, cdev,
-        cst, hbuf, xfrc) -> None:
+        cst, hbuf, xfrc, record_met) -> None:
     """Apply torques, compute stimulations, metabolic rates (``met``: metabolics.muscle_table),
     advance muscle states, score the step.
+
+    The metabolic rates cost about as much as the rest of the step's kernel work: both are
+    computed when ``record_met`` (a recorded row, the env), otherwise only the one that the
+    effort term scores (none for a force or activation effort; the other is left NaN).
 
     ``cmus``, ``cdev``, ``cst``, ``hbuf``: the conditions' arrays and state
     (geyer_env.conditions); ``xfrc``: MuJoCo's xfrc_applied (a push writes the HAT's row)."""
@@ -372,15 +384,25 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
             stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
     condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf)
 
+    kind = int(task[T_EFFORT_KIND])
+    if record_met:
+        which = MET_BOTH
+    elif kind == 1:
+        which = MET_UMBERGER
+    elif kind == 2:
+        which = MET_WANG
+    else:
+        which = MET_NONE
     e_umb = BASAL_UMBERGER * task[T_BODY_MASS]
     e_wang = BASAL_WANG * task[T_BODY_MASS]
-    for i in range(14):
-        u, w = muscle_rates(stim[i], mstate[0, i], mstate[1, i], aux[A_VCE + i],
-                            aux[A_FMTU + i], mus, met, i)
-        e_umb += u
-        e_wang += w
-    aux[A_MET_UMB] = e_umb
-    aux[A_MET_WANG] = e_wang
+    if which != MET_NONE:
+        for i in range(14):
+            u, w = muscle_rates(stim[i], mstate[0, i], mstate[1, i], aux[A_VCE + i],
+                                aux[A_FMTU + i], mus, met, i, which)
+            e_umb += u
+            e_wang += w
+    aux[A_MET_UMB] = e_umb if which & MET_UMBERGER else math.nan
+    aux[A_MET_WANG] = e_wang if which & MET_WANG else math.nan
 
     for i in range(14):
         a = mstate[0, i]
@@ -388,7 +410,6 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         mstate[0, i] = a + dt * (stim[i] - a) / tau
         mstate[1, i] = mstate[1, i] + dt * aux[A_VCE + i]
 
-    kind = int(task[T_EFFORT_KIND])
     if kind == 0:
         effort = aux[A_EFFORT]
     elif kind == 1:
@@ -517,7 +538,7 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
             return s, int(aux[A_DONE]), total
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,
             dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus,
-            cdev, cst, hbuf, xfrc)
+            cdev, cst, hbuf, xfrc, rec.shape[0] > 0 and s % rec_every == 0)
         apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx)
         total += aux[A_REWARD]
         if grf_full.shape[0] > 0:

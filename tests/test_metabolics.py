@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
+from geyer_env import kernel as kn
 from geyer_env.fitness import Task
 from geyer_env.metabolics import (
     BASAL_UMBERGER,
     BASAL_WANG,
     FAST_TWITCH,
     M_MASS,
+    MET_NONE,
+    MET_UMBERGER,
+    MET_WANG,
     muscle_rates,
     muscle_table,
 )
@@ -56,6 +63,39 @@ def test_shortening_costs_more_than_isometric_and_does_work() -> None:
     assert short[0] > iso[0] and short[1] > iso[1]
     # the Wang work term alone: F_CE * 0.3 m/s, F_CE = F_MTU here (f_L = 1, no PE/BE)
     assert short[1] - iso[1] >= 0.3 * 1000.0 * (1 + 0.25) - 1e-9
+
+
+@pytest.mark.parametrize("state", [(0.3, 0.6, 0.9, -0.2, 900.0), (0.9, 0.2, 1.2, 0.1, 2500.0)])
+def test_asking_for_one_rate_gives_it_unchanged_and_the_other_nan(state) -> None:
+    u, a, l_rel, v_rel, f = state
+    i = VAS
+    args = (u, a, l_rel * MUS[P_LOPT, i], v_rel * MUS[P_LOPT, i], f, MUS, TABLE, i)
+    both = muscle_rates(*args)
+    umb = muscle_rates(*args, MET_UMBERGER)
+    wang = muscle_rates(*args, MET_WANG)
+    assert umb[0] == both[0] and math.isnan(umb[1])  # bit for bit, not approximately
+    assert wang[1] == both[1] and math.isnan(wang[0])
+    assert all(math.isnan(x) for x in muscle_rates(*args, MET_NONE))
+
+
+def test_the_kernel_computes_the_rates_on_recorded_rows_and_for_the_effort_term() -> None:
+    """Unrecorded steps skip the rates unless the effort scores one; the motion, the return and
+    the recorded rates do not depend on which steps are recorded."""
+    task = Task(duration=1.0, effort="umberger")
+    every = Simulation("gh2010", task=task).run(1.0, record=True)
+    sparse = Simulation("gh2010", task=task).run(1.0, record=True, record_every=7)
+    bare = Simulation("gh2010", task=task).run(1.0)
+    assert every.episode_return == sparse.episode_return == bare.episode_return
+    # the last, unrecorded step: only the scored rate was computed
+    sim = Simulation("gh2010", task=task)
+    sim.run(0.5)
+    assert np.isfinite(sim.aux[kn.A_MET_UMB]) and math.isnan(sim.aux[kn.A_MET_WANG])
+    sim = Simulation("gh2010", task=Task(duration=1.0))
+    sim.run(0.5)
+    assert math.isnan(sim.aux[kn.A_MET_UMB]) and math.isnan(sim.aux[kn.A_MET_WANG])
+    for name in ("metabolic_umberger_W", "metabolic_wang_W", "obs_theta"):
+        assert np.isfinite(every.column(name)).all()
+        assert (every.column(name)[::7] == sparse.column(name)).all()
 
 
 def test_effort_term_selects_the_metabolic_model() -> None:

@@ -207,7 +207,7 @@ def test_pure_muscle_force_through_kernel_moves_joint_anatomically(muscle, j, di
     kn.act(obs, aux, moment, default_muscle_params(), mstate, np.zeros(14), False, 0.0,
            biped.dt, rp, ro, BW_OVER_HAT, BW, dsteps, buf, gait, biped.joint_inertia,
            LIMITS.copy(), True, qfrc, idx, Task().vector(),
-           muscle_table(default_muscle_params()), *no_conditions(biped.dt), d.xfrc_applied)
+           muscle_table(default_muscle_params()), *no_conditions(biped.dt), d.xfrc_applied, True)
     # the kernel's generalized forces are exactly JOINT_SIGN * moment * F on that leg
     expected = np.zeros(m.nv)
     for jj in range(3):
