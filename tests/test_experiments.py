@@ -395,6 +395,30 @@ def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -
            if row["variable"] == "grf_vertical_BW" and row["side"] == "both"]
     assert start["grf_vertical_peak_bw"] == max(grf) > 1.0
 
+    # the early-stance hip burst of the same walks, split into moment and speed (P = M omega)
+    js = tmp_path / "early.json"
+    r = run("early_stance_hip.py", str(out), "--json", str(js), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    early = json.loads(js.read_text())
+    row = [w for w in early["rows"] if w["walk"] == str(walk)][0]
+    assert row["H1"] == pytest.approx(start["peaks"]["H1"]["W_per_kg"])
+    assert row["H1_at_pct"] == start["peaks"]["H1"]["at_pct"]
+    assert row["moment_at_H1"] * row["omega_at_H1"] == pytest.approx(row["H1"], rel=1e-12)
+
+    def curve(variable: str) -> list[float]:
+        return [float(x["mean"]) for x in csv.DictReader((walk / "cycles.csv").open())
+                if x["variable"] == variable and x["side"] == "both"]
+
+    ap = curve("grf_anteroposterior_BW")
+    assert row["braking_peak_bw"] == pytest.approx(-min(ap[:31])) and row["braking_peak_bw"] > 0
+    assert row["moment_peak_0_30"] == max(curve("hip_extension_moment_Nm_per_kg")[:31])
+    assert len(early["rows"]) == sum(not w["fell"] for w in res["rows"])
+    assert "| M at H1 [N m/kg] |" in r.stdout
+    for adult in early["adults"].values():  # adults' hip moment in loading response is small
+        assert 0 < adult["moment_peak_0_30"] < 1.0 and adult["trunk_pitch_rise_deg"] < 2.0
+    r = run("early_stance_hip.py", str(tmp_path), cwd=tmp_path)  # no */walk folders there
+    assert r.returncode != 0 and "not a young_power_survey output" in r.stderr
+
 
 def test_young_power_survey_summary_ranks_the_ratio() -> None:
     sys.path.insert(0, str(REPO / "experiments"))
