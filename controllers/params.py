@@ -271,6 +271,31 @@ def from_mapping(data: dict[str, Any], name: str = "custom", source: str = "") -
                         meta=dict(meta) if isinstance(meta, dict) else {})
 
 
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """``NAME=VALUE`` (the command line's ``--set``) as (name, value) for
+    :meth:`ReflexParams.with_values`, which then checks type and range.
+
+    VALUE is read as a TOML value (``1.5``, ``true``, ``"touchdown_order"``); a bare word that
+    is not one is taken as a string, so ``trailing_leg_rule=touchdown_order`` works unquoted.
+    """
+    import tomllib
+
+    name, sep, raw = text.partition("=")
+    name, raw = name.strip(), raw.strip()
+    if not sep or not name or not raw:
+        raise ConfigError(f"--set {text!r}: expected NAME=VALUE, e.g. G_TA=2.0")
+    if name not in REFLEX and name not in OPTIONS:
+        raise ConfigError(f"--set {name}: unknown parameter; reflex: {', '.join(REFLEX_NAMES)}; "
+                          f"options: {', '.join(OPTIONS)}")
+    try:
+        value: Any = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    return name, value
+
+
 def load(name_or_path: str | Path) -> ReflexParams:
     """Load a shipped set by name (``gh2010``, ``default``, ...) or a TOML file by path."""
     from geyer_env.tomlfiles import read

@@ -19,7 +19,10 @@ reference (Schreiber & Moissenet 2019, self-selected and fast, age <= 35), the s
   touchdown [deg];
 * ``hip_flexion_touchdown_deg`` (0 %), ``hip_flexion_swing_max_deg``,
   ``knee_flexion_touchdown_deg`` [deg];
-* ``moment_before_touchdown``: the mean extension moment over 90-100 % (terminal swing) [N m/kg].
+* ``moment_before_touchdown``: the mean extension moment over 90-100 % (terminal swing) [N m/kg];
+* ``knee_flexion_loading_max_deg``: the largest knee flexion in 0-30 % (adults yield ~15 deg);
+* ``ankle_plantarflexion_drop_deg``: how far the ankle plantarflexes after touchdown, in 0-15 %
+  (the foot lowering onto the ground) [deg].
 
 It prints a markdown table (range and median over the walks that did not fall, the adults'
 values) and each quantity's rank correlation with H1 over the walks.
@@ -53,10 +56,12 @@ QUANTITIES = [("H1", "H1 [W/kg]", ".2f"), ("H1_at_pct", "at [% cycle]", ".0f"),
               ("moment_before_touchdown", "M mean 90–100 % [N m/kg]", ".2f"),
               ("hip_flexion_touchdown_deg", "hip flexion at 0 % [deg]", ".1f"),
               ("hip_flexion_swing_max_deg", "hip flexion max [deg]", ".1f"),
-              ("knee_flexion_touchdown_deg", "knee flexion at 0 % [deg]", ".1f")]
+              ("knee_flexion_touchdown_deg", "knee flexion at 0 % [deg]", ".1f"),
+              ("knee_flexion_loading_max_deg", "knee flexion max 0–30 % [deg]", ".1f"),
+              ("ankle_plantarflexion_drop_deg", "ankle plantarflexion 0–15 % [deg]", ".1f")]
 _VARIABLES = ("hip_power_W_per_kg", "hip_extension_moment_Nm_per_kg", "hip_flexion_deg",
               "knee_flexion_deg", "grf_vertical_BW", "grf_anteroposterior_BW",
-              "trunk_forward_lean_deg")
+              "trunk_forward_lean_deg", "ankle_dorsiflexion_deg")
 
 
 def early_stance(path: Path) -> dict[str, float]:
@@ -95,6 +100,9 @@ def early_stance(path: Path) -> dict[str, float]:
         "hip_flexion_touchdown_deg": c["hip_flexion_deg"][0],
         "hip_flexion_swing_max_deg": max(c["hip_flexion_deg"]),
         "knee_flexion_touchdown_deg": c["knee_flexion_deg"][0],
+        "knee_flexion_loading_max_deg": max(c["knee_flexion_deg"][p] for p in window),
+        "ankle_plantarflexion_drop_deg": c["ankle_dorsiflexion_deg"][0]
+        - min(c["ankle_dorsiflexion_deg"][p] for p in range(0, 16)),
     }
 
 

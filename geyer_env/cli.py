@@ -33,6 +33,10 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="walk from the GH10 initial state and write the results")
     s.add_argument("--params", default="default",
                    help="shipped parameter set name (gh2010, default, ...) or a TOML file")
+    s.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="change one reflex parameter or option of --params for this run, e.g. "
+                        "--set G_TA=2.0 (repeatable; checked against its allowed range and "
+                        "recorded in summary.json as params_overrides)")
     s.add_argument("--duration", type=positive("--duration"), default=10.0,
                    help="simulated seconds (default 10)")
     s.add_argument("--out", default=None, help="output folder (default runs/<params>)")
@@ -128,6 +132,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from geyer_env.summary import file_sha256, package_versions, summarize
 
     params = pr.load(args.params)
+    overrides = dict(pr.parse_assignment(t) for t in args.set or [])
+    if overrides:
+        params = params.with_values(**overrides)
     conditions = cn.resolve(args.condition)
     task = Task(target_speed=args.target_speed, duration=args.duration, effort=args.effort,
                 **gait_measure_kwargs(args))
@@ -163,6 +170,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     summary.update({
         "params_name": params.name,
         "params_source": params.source,
+        "params_overrides": overrides,
         "reflex": params.reflex,
         "options": params.options,
         "seed": args.seed,

@@ -84,6 +84,28 @@ def test_same_inputs_give_identical_files(walk_10s: Path, tmp_path: Path) -> Non
     assert a == b
 
 
+def test_set_changes_exactly_the_named_values_of_the_set(tmp_path: Path) -> None:
+    """--set walks the set with those values changed, as a file with them would, and says so."""
+    import tomllib
+
+    r = cli("simulate", "--params", "gh2010", "--duration", "2", "--out", str(tmp_path / "set"),
+            "--set", "G_TA=2.5", "--set", "trailing_leg_rule=touchdown_order", "--quiet")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "set" / "summary.json").read_text())
+    assert s["params_overrides"] == {"G_TA": 2.5, "trailing_leg_rule": "touchdown_order"}
+    table1 = tomllib.loads((REPO / "controllers" / "params" / "gh2010.toml").read_text())
+    changed = {k for k, v in s["reflex"].items() if v != table1["reflex"].get(k, v)}
+    assert changed == {"G_TA"} and s["reflex"]["G_TA"] == 2.5
+    assert s["options"]["trailing_leg_rule"] == "touchdown_order"
+    f = tmp_path / "same.toml"  # the same values from a file give the same walk, bit for bit
+    f.write_text("[reflex]\nG_TA = 2.5\n[options]\ntrailing_leg_rule = \"touchdown_order\"\n")
+    r = cli("simulate", "--params", str(f), "--duration", "2", "--out", str(tmp_path / "file"),
+            "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert ((tmp_path / "set" / "timeseries.csv").read_bytes()
+            == (tmp_path / "file" / "timeseries.csv").read_bytes())
+
+
 def test_video_has_expected_frame_count(tmp_path: Path) -> None:
     import imageio.v3 as iio
 
@@ -101,6 +123,11 @@ def test_video_has_expected_frame_count(tmp_path: Path) -> None:
     (["--params", "no_such_set"], "no_such_set"),
     (["--record-hz", "5000"], "--record-hz"),
     (["--timestep", "0.01"], "timestep"),
+    (["--set", "G_TA=abc"], "G_TA"),
+    (["--set", "G_TA=500"], "G_TA"),
+    (["--set", "G_XYZ=1"], "G_XYZ"),
+    (["--set", "G_TA"], "NAME=VALUE"),
+    (["--set", "trailing_leg_rule=sideways"], "trailing_leg_rule"),
 ])
 def test_bad_input_gives_one_line_error(args: list[str], culprit: str, tmp_path: Path) -> None:
     r = cli("simulate", *args, "--out", str(tmp_path / "x"), "--quiet")
