@@ -21,6 +21,18 @@ if not (_paths.PACKAGE_DIR / "controllers").is_dir():
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+def _check_compiled_cache() -> None:
+    from geyer_env import jitcache
+
+    roots = [_paths.PACKAGE_DIR]
+    if not (_paths.PACKAGE_DIR / "controllers").is_dir():
+        roots.append(_paths.PACKAGE_DIR.parent / "controllers")
+    jitcache.invalidate_stale(roots, _paths.PACKAGE_DIR / "__pycache__" / jitcache.STAMP_NAME)
+
+
+_check_compiled_cache()  # before any compiled function is loaded (see geyer_env.jitcache)
+
+
 def _register() -> None:
     import gymnasium as gym
 
