@@ -119,6 +119,11 @@ OPTIONS: dict[str, Choice] = {
         True, (False, True),
         "cap the soft-limit damping torque at I_joint |dphi| / dt so one step cannot reverse "
         "the joint velocity (needed for explicit stepping at 0.5 ms)"),
+    "swing_retraction_drive": Choice(
+        0.0, (0.0, 1.0),
+        "not in GH2010 (0 = off): stimulation added to GLU of a swing leg whose hip extends "
+        "(retracting, terminal swing), a feedforward hip extension before touchdown as adults "
+        "show", numeric=True),
     "initial_trunk_pitch_deg": Choice(
         0.0, (-30.0, 30.0), "trunk pitch of the initial state [deg], forward positive",
         numeric=True),
@@ -126,8 +131,8 @@ OPTIONS: dict[str, Choice] = {
 
 # Positions of the options in the compiled option vector (enumerations as small integers).
 O_HFL_RECT, O_TA_RECT, O_TRAILING, O_GATING, O_S0_IN_GATE, O_KLEAN_SIGN, O_GLU_KP, O_STANCE_DELAY, \
-    O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_THETA0 = range(13)
-N_OPTIONS = 13
+    O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0 = range(14)
+N_OPTIONS = 14
 
 
 @dataclass(frozen=True)
@@ -160,6 +165,7 @@ class ReflexParams:
         v[O_CONTRA_DELAY] = float(o["contra_load_delay_ms"])
         v[O_DELAY_INIT] = OPTIONS["delay_init"].allowed.index(o["delay_init"])
         v[O_LIMIT_CAP] = float(o["joint_limit_damping_cap"])
+        v[O_SWING_RET] = float(o["swing_retraction_drive"])
         v[O_THETA0] = float(o["initial_trunk_pitch_deg"])
         return v
 

@@ -7,10 +7,10 @@ inside the fast simulation kernel and behind :class:`ReflexPolicy`, the Gymnasiu
 
 Delays (GH10 round-trip values): 20 ms for the ankle muscles' signals (F_SOL, F_GAS, l_TA),
 10 ms for the knee (F_VAS, knee angle and rate), 5 ms for the hip and trunk (F_HAM, F_GLU,
-l_HFL, l_HAM, theta, dtheta, leg load). A delay of n = round(delay/dt) steps returns at step k
-the sample written at step k - n. Ground-force signals already arrive one step late (the
-contact solve of a step is known after it), so their buffers hold one step less and their total
-delay is exactly the nominal one.
+l_HFL, l_HAM, theta, dtheta, leg load, and the hip rate of the ``swing_retraction_drive`` option).
+A delay of n = round(delay/dt) steps returns at step k the sample written at step k - n.
+Ground-force signals already arrive one step late (the contact solve of a step is known after
+it), so their buffers hold one step less and their total delay is exactly the nominal one.
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ from geyer_env.muscles import GAS, GLU, HAM, HFL, SOL, TA, VAS
 
 # Delayed signals per leg (rows of the ring buffer).
 D_F_SOL, D_F_GAS, D_L_TA, D_F_VAS, D_PHI_K, D_DPHI_K, D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, \
-    D_THETA, D_DTHETA, D_LOAD, D_GRF, D_STANCE = range(15)
-N_SIGNALS = 15
+    D_THETA, D_DTHETA, D_LOAD, D_GRF, D_STANCE, D_DPHI_H = range(16)
+N_SIGNALS = 16
 
 # Gait state vector (float64).
 G_STANCE = 0        # 2: delayed stance flags used by the reflexes (right, left)
@@ -64,7 +64,7 @@ def delay_steps(dt: float, options: np.ndarray, grf_lag: int = 1,
     n = np.zeros(N_SIGNALS, dtype=np.int64)
     n[[D_F_SOL, D_F_GAS, D_L_TA]] = long_n
     n[[D_F_VAS, D_PHI_K, D_DPHI_K]] = mid_n
-    n[[D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, D_THETA, D_DTHETA]] = short_n
+    n[[D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, D_THETA, D_DTHETA, D_DPHI_H]] = short_n
     # Ground-force signals may arrive late already.
     n[D_LOAD] = max(short_n - grf_lag, 0)
     n[D_GRF] = max(round(options[pr.O_CONTRA_DELAY] * 1e-3 * f / dt) - grf_lag, 0)
@@ -84,6 +84,15 @@ def new_state(dt: float, options: np.ndarray, grf_lag: int = 1,
 @njit(cache=True)
 def _pos(x: float) -> float:
     return x if x > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _balance_pd(err: float, rate: float, k_p: float, k_d: float, glu_kp: float) -> tuple:
+    """Trunk-balance PD drives [HAM, GLU, HFL] of GH2010's stance hip, before gating:
+    [k_p e + k_d de]+ for HAM, [glu_kp k_p e + k_d de]+ for GLU, [-k_p e - k_d de]+ for HFL,
+    e = theta - theta_ref [rad] (forward lean positive), de = dtheta/dt [rad/s]."""
+    return (_pos(k_p * err + k_d * rate), _pos(glu_kp * k_p * err + k_d * rate),
+            _pos(-k_p * err - k_d * rate))
 
 
 @njit(cache=True)
@@ -137,6 +146,7 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
         b[D_LOAD, head] = load
         b[D_GRF, head] = obs[ob.GRF + leg]
         b[D_STANCE, head] = 1.0 if obs[ob.LOAD + leg] > contact_bw else 0.0
+        b[D_DPHI_H, head] = obs[ob.DPHI + 3 * leg + 2]
         if gait[G_STARTED] == 0.0 and ro[pr.O_DELAY_INIT] == 1.0:
             for k in range(N_SIGNALS):
                 for j in range(L):
@@ -223,11 +233,9 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
                 gate = 0.0 if gate < 0.0 else (1.0 if gate > 1.0 else gate)
             else:
                 gate = k_bw * load
-            err = delayed(leg, D_THETA) - theta_ref
-            rate = delayed(leg, D_DTHETA)
-            pd_ham = _pos(k_p * err + k_d * rate)
-            pd_glu = _pos(ro[pr.O_GLU_KP] * k_p * err + k_d * rate)
-            pd_hfl = _pos(-k_p * err - k_d * rate)
+            pd_ham, pd_glu, pd_hfl = _balance_pd(delayed(leg, D_THETA) - theta_ref,
+                                                 delayed(leg, D_DTHETA), k_p, k_d,
+                                                 ro[pr.O_GLU_KP])
             if ro[pr.O_S0_IN_GATE] == 1.0:
                 ham = (S0_BAL + pd_ham) * gate
                 glu = (S0_BAL + pd_glu) * gate
@@ -253,6 +261,8 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
             stim[o + HFL] = s0 + lean + G_HFL * hfl_len - G_HAMHFL * ham_len
             stim[o + GLU] = s0 + G_GLU * delayed(leg, D_F_GLU)
             stim[o + HAM] = s0 + G_HAM * delayed(leg, D_F_HAM)
+            if ro[pr.O_SWING_RET] > 0.0 and delayed(leg, D_DPHI_H) > 0.0:  # retracting
+                stim[o + GLU] += ro[pr.O_SWING_RET]
         for m in range(7):
             stim[o + m] = _clip_stim(stim[o + m])
 

@@ -11,7 +11,7 @@ from geyer_env import observation as ob
 from geyer_env.controllers import params as pr
 from geyer_env.controllers import reflex as rf
 from geyer_env.errors import ConfigError
-from geyer_env.muscles import HAM, HFL
+from geyer_env.muscles import GLU, HAM, HFL
 
 #: GH10 Table I, value column of spec 5.7, in the compiled order.
 TABLE_I = {
@@ -272,3 +272,33 @@ def test_balance_gating_options_change_stance_ham():
     kbw = controller_output(pr.table1().with_values(balance_gating="k_bw_load"), obs)
     assert kbw[i] == pytest.approx(t1["S0_BAL"] + pd * t1["k_bw"] * load, abs=1e-12)
     assert len({out[i], inside[i], kbw[i]}) == 3
+
+
+def test_swing_retraction_drive_adds_to_glu_of_a_retracting_swing_leg_only():
+    """The option adds exactly its value to the swing leg's GLU while that hip extends (5 ms
+    delayed), and changes nothing else; off (0, the default) it is GH2010."""
+    drive = 0.1
+    on_set = pr.table1().with_values(swing_retraction_drive=drive)
+    obs = swing_obs(theta=TABLE_I["theta_ref"], l_hfl=0.8, l_ham=0.8)
+    obs[ob.DPHI + 2] = 1.0   # right (swing) hip extending: retracting
+    obs[ob.DPHI + 5] = 1.0   # left (stance) hip extending as well
+    diff = controller_output(on_set, obs) - controller_output(pr.table1(), obs)
+    expected = np.zeros(14)
+    expected[GLU] = drive
+    np.testing.assert_allclose(diff, expected, rtol=0, atol=1e-15)
+    obs[ob.DPHI + 2] = -1.0  # swing hip flexing: no drive
+    np.testing.assert_array_equal(controller_output(on_set, obs),
+                                  controller_output(pr.table1(), obs))
+    # the drive follows the hip rate 5 ms late, like the other hip signals
+    dt = 0.0005
+    rp, ro = on_set.reflex_vector(), on_set.option_vector()
+    n, buf, gait = rf.new_state(dt, ro)
+    stim = np.zeros(14)
+    glu, k0 = [], 100
+    for k in range(k0 + 30):
+        obs[ob.DPHI + 2] = 1.0 if k >= k0 else -1.0
+        rf.reflex_step(obs, k * dt, dt, rp, ro, BW_OVER_HAT, BW, n, buf, gait, stim)
+        glu.append(stim[GLU])
+    steps = int(round(0.005 / dt))
+    assert glu[k0 + steps - 1] == glu[k0 - 1]
+    assert glu[k0 + steps] == pytest.approx(glu[k0 - 1] + drive, abs=1e-15)

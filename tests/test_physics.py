@@ -424,7 +424,8 @@ def test_delay_steps_table():
         n = rf.delay_steps(dt, ro)
         assert n[rf.D_F_SOL] == n[rf.D_F_GAS] == n[rf.D_L_TA] == long_n
         assert n[rf.D_F_VAS] == n[rf.D_PHI_K] == n[rf.D_DPHI_K] == mid_n
-        for k in (rf.D_F_HAM, rf.D_F_GLU, rf.D_L_HFL, rf.D_L_HAM, rf.D_THETA, rf.D_DTHETA):
+        for k in (rf.D_F_HAM, rf.D_F_GLU, rf.D_L_HFL, rf.D_L_HAM, rf.D_THETA, rf.D_DTHETA,
+                  rf.D_DPHI_H):
             assert n[k] == short_n
         # ground-force signals are one step late already
         assert n[rf.D_LOAD] == short_n - 1
