@@ -25,7 +25,8 @@ reference (Schreiber & Moissenet 2019, self-selected and fast, age <= 35), the s
   (the foot lowering onto the ground) [deg].
 
 It prints a markdown table (range and median over the walks that did not fall, the adults'
-values) and each quantity's rank correlation with H1 over the walks.
+values), each quantity's rank correlation with H1 over the walks and, for a survey's trials (their
+``params.toml``), the rank correlation of the trunk's pitch with each reflex parameter.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from power_distribution import PEAKS  # noqa: E402
+from power_distribution import PEAKS, reference_files  # noqa: E402
 from young_power_survey import spearman  # noqa: E402
 
 #: Adults' reference files (shared/reference/schreiber2019), the young participants only.
@@ -124,20 +125,18 @@ def walks(survey_dirs: list[Path]) -> list[dict]:
             summary = json.loads((w / "summary.json").read_text())
             if summary.get("fell") or not (w / "cycles.csv").is_file():
                 continue
-            rows.append({"walk": str(w), **early_stance(w / "cycles.csv")})
+            row = {"walk": str(w), **early_stance(w / "cycles.csv")}
+            if (w.parent / "params.toml").is_file():  # a survey's trial: its reflex values
+                from geyer_env.controllers.params import load
+
+                row["reflex"] = dict(load(w.parent / "params.toml").reflex)
+            rows.append(row)
     return rows
 
 
 def adults(root: Path | None = None) -> dict[str, dict]:
     """QUANTITIES of the adults' references found (none if the folder is absent)."""
-    if root is None:
-        from geyer_env.analysis.reference import default_root
-
-        root = default_root()
-    if root is None:
-        return {}
-    return {label: early_stance(root / "schreiber2019" / name)
-            for label, name in ADULTS.items() if (root / "schreiber2019" / name).is_file()}
+    return {label: early_stance(path) for label, path in reference_files(ADULTS, root).items()}
 
 
 def summarise(rows: list[dict]) -> dict:
@@ -150,6 +149,11 @@ def summarise(rows: list[dict]) -> dict:
         pairs = [(r[key], r["H1"]) for r in rows if r[key] == r[key]]
         out[key] = {"min": min(x), "median": statistics.median(x), "max": max(x),
                     "rho_H1": spearman([a for a, _ in pairs], [b for _, b in pairs])}
+    with_reflex = [r for r in rows if "reflex" in r]
+    if len(with_reflex) >= 3:  # what sets the trunk's pitch: rank correlation per parameter
+        pitch = [r["trunk_pitch_rise_deg"] for r in with_reflex]
+        out["rho_pitch_reflex"] = {n: spearman(pitch, [r["reflex"][n] for r in with_reflex])
+                                   for n in with_reflex[0]["reflex"]}
     return out
 
 
@@ -180,6 +184,11 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarise(rows)
     human = adults()
     print(markdown(summary, human, len(rows)))
+    rho = {n: r for n, r in summary.get("rho_pitch_reflex", {}).items()
+           if r is not None and abs(r) >= 0.3}
+    if rho:
+        print("\nTrunk pitch rise against the reflex parameters (rank correlation, |rho| >= 0.3): "
+              + ", ".join(f"{n} {r:+.2f}" for n, r in sorted(rho.items(), key=lambda x: x[1])))
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)
         a.json.write_text(json.dumps({"rows": rows, "summary": summary, "adults": human},

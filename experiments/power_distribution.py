@@ -66,16 +66,23 @@ def peaks(curves: dict[str, list[float]]) -> dict[str, dict[str, float]]:
     return out
 
 
-def human_peaks(root: Path | None = None) -> dict[str, dict]:
-    """PEAKS of the human references found (none if the reference folder is absent)."""
+def reference_files(files: dict[str, str], root: Path | None = None) -> dict[str, Path]:
+    """The files of ``files`` (label: name in shared/reference/schreiber2019) that exist (none
+    if the reference folder is absent)."""
     if root is None:
         from geyer_env.analysis.reference import default_root
 
         root = default_root()
     if root is None:
         return {}
-    return {label: peaks(read_curves(root / "schreiber2019" / name))
-            for label, name in HUMAN.items() if (root / "schreiber2019" / name).is_file()}
+    return {label: root / "schreiber2019" / name for label, name in files.items()
+            if (root / "schreiber2019" / name).is_file()}
+
+
+def human_peaks(root: Path | None = None) -> dict[str, dict]:
+    """PEAKS of the human references found (none if the reference folder is absent)."""
+    return {label: peaks(read_curves(path))
+            for label, path in reference_files(HUMAN, root).items()}
 
 
 def analyse(studies: list[Path]) -> dict:

@@ -404,6 +404,7 @@ def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -
     assert row["H1"] == pytest.approx(start["peaks"]["H1"]["W_per_kg"])
     assert row["H1_at_pct"] == start["peaks"]["H1"]["at_pct"]
     assert row["moment_at_H1"] * row["omega_at_H1"] == pytest.approx(row["H1"], rel=1e-12)
+    assert row["reflex"] == start["reflex"]  # read back from the trial's params.toml
 
     def curve(variable: str) -> list[float]:
         return [float(x["mean"]) for x in csv.DictReader((walk / "cycles.csv").open())
