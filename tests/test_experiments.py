@@ -436,3 +436,27 @@ def test_young_power_survey_summary_ranks_the_ratio() -> None:
     assert s["n_ratio_below_1"] == 1
     assert s["rho_fitness"] == pytest.approx(1.0) and s["rho_reflex"]["G_HFL"] == pytest.approx(1.0)
     assert s["rho_reflex"]["k_p"] is None  # constant: no correlation
+
+
+def test_the_experiments_data_files_load_as_declared() -> None:
+    """Every start set, search space and condition file the experiments cite is valid and
+    says what its header says it changes."""
+    from geyer_env import conditions as cn
+    from geyer_env.controllers import params as pr
+    from geyer_env.optimize import space as sp
+
+    young = pr.load("young-1.3")
+    for f in sorted((REPO / "experiments" / "params").glob("*.toml")):
+        p = pr.load(f)
+        changed = {k for k in young.reflex if p.reflex[k] != young.reflex[k]}
+        changed |= {k for k in young.options if p.options[k] != young.options[k]}
+        assert len(changed) == 1, f"{f.name} changes {changed} of young-1.3"
+    assert pr.load(REPO / "experiments/params/young-1.3-retraction.toml").options[
+        "swing_retraction_drive"] == 0.1
+    for f in sorted((REPO / "experiments" / "spaces").glob("*.toml")):
+        assert sp.load(f).names
+    ta = cn.resolve([str(REPO / "experiments/conditions/ta-stretch-reflex.toml")])
+    cmus = ta.kernel(0.0005, 0).cmus
+    i_ta = [7 * leg + 1 for leg in range(2)]  # TA of both legs, nothing else
+    assert np.flatnonzero(cmus[cn.CM_KV]).tolist() == i_ta
+    assert (cmus[cn.CM_KV, i_ta] == 2.0).all() and (cmus[cn.CM_TONE] == 0.0).all()
