@@ -110,6 +110,8 @@ def early_stance(path: Path) -> dict[str, float]:
 def walks(survey_dirs: list[Path]) -> list[dict]:
     """One row per walk (of a survey, or a run folder itself) that did not fall: its folder and
     QUANTITIES."""
+    from geyer_env.controllers import params as pr
+
     rows = []
     for d in survey_dirs:
         d = Path(d)
@@ -127,9 +129,7 @@ def walks(survey_dirs: list[Path]) -> list[dict]:
                 continue
             row = {"walk": str(w), **early_stance(w / "cycles.csv")}
             if (w.parent / "params.toml").is_file():  # a survey's trial: its reflex values
-                from geyer_env.controllers.params import load
-
-                row["reflex"] = dict(load(w.parent / "params.toml").reflex)
+                row["reflex"] = dict(pr.load(w.parent / "params.toml").reflex)
             rows.append(row)
     return rows
 
