@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from geyer_env.analysis import figures
 from geyer_env.analysis import metrics as me
 from geyer_env.analysis import reference as rf
 from geyer_env.analysis.report import Analysis
@@ -121,6 +120,8 @@ def compare(run_a: str | Path, run_b: str | Path, reference: str | Path | None =
             ref = rf.resolve(root, a.spatiotemporal["speed_m_s"])
         except ConfigError:
             ref = None
+        from geyer_env.analysis import figures  # matplotlib only when drawing
+
         res["figures"] = [str(p) for p in figures.write_all(
             out_dir, [(la, a.curves), (lb, b.curves)], ref)]
         (out_dir / "trends.json").write_text(json.dumps(res, indent=2) + "\n")

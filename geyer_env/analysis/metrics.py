@@ -97,7 +97,9 @@ def head_stability(run: Run, cycles: list[list[Cycle]]) -> dict[str, float | Non
         return out
     i0, i1 = cycles[0][0].start, cycles[0][-1].end
     cols = [run.column(c)[i0:i1] for c in HEAD_COLUMNS]
-    ax, az = np.vectorize(head_acceleration)(cols[0], cols[1], cols[3], cols[4], cols[2], h)
+    # the compiled law's Python body: the same formula without loading numba's cache (1 s)
+    law = getattr(head_acceleration, "py_func", head_acceleration)
+    ax, az = np.vectorize(law)(cols[0], cols[1], cols[3], cols[4], cols[2], h)
     out["head_acc_rms_ap_m_s2"] = float(np.sqrt(np.mean(ax * ax)))
     out["head_acc_rms_vertical_m_s2"] = float(np.sqrt(np.mean(az * az)))
     return out

@@ -21,7 +21,6 @@ import html
 import json
 from pathlib import Path
 
-from geyer_env.analysis import figures
 from geyer_env.analysis import metrics as me
 from geyer_env.analysis import reference as rf
 from geyer_env.analysis.cycles import (
@@ -147,6 +146,8 @@ def analyze(run_dir: str | Path, reference: str | Path | None = None,
         windows = None
         if metrics["reference"] and metrics["reference"].get("emg_table"):
             windows = rf.load_emg_windows(metrics["reference"]["emg_table"])
+        from geyer_env.analysis import figures  # matplotlib only when drawing
+
         figs = figures.write_all(fig_dir, [(a.label, a.curves)], ref, windows)
         (out_dir / "report.html").write_text(render_html(metrics, figs, out_dir))
     metrics["figures"] = [str(p) for p in figs]
