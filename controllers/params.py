@@ -87,6 +87,10 @@ OPTIONS: dict[str, Choice] = {
     "hfl_length_rectified": Choice(
         False, (False, True),
         "rectify the two swing HFL length terms ([x]+); GH10 walks only without (spec 5.6, 11)"),
+    "ham_hfl_rectified": Choice(
+        False, (False, True),
+        "rectify only the HAM->HFL term [l_HAM - l_off_HAM]+ of swing HFL (the printed form): "
+        "then a short HAM (early swing) no longer excites HFL; true if hfl_length_rectified"),
     "ta_length_rectified": Choice(
         True, (False, True),
         "rectify the TA length feedback [l - l_off]+ (Thatte's wiring); no effect while every "
@@ -131,8 +135,8 @@ OPTIONS: dict[str, Choice] = {
 
 # Positions of the options in the compiled option vector (enumerations as small integers).
 O_HFL_RECT, O_TA_RECT, O_TRAILING, O_GATING, O_S0_IN_GATE, O_KLEAN_SIGN, O_GLU_KP, O_STANCE_DELAY, \
-    O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0 = range(14)
-N_OPTIONS = 14
+    O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0, O_HAM_RECT = range(15)
+N_OPTIONS = 15
 
 
 @dataclass(frozen=True)
@@ -167,6 +171,7 @@ class ReflexParams:
         v[O_LIMIT_CAP] = float(o["joint_limit_damping_cap"])
         v[O_SWING_RET] = float(o["swing_retraction_drive"])
         v[O_THETA0] = float(o["initial_trunk_pitch_deg"])
+        v[O_HAM_RECT] = float(o["ham_hfl_rectified"])
         return v
 
     def with_values(self, **changes: Any) -> ReflexParams:

@@ -256,6 +256,7 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
             ham_len = delayed(leg, D_L_HAM) - l_off_HAM
             if ro[pr.O_HFL_RECT] == 1.0:
                 hfl_len = _pos(hfl_len)
+            if ro[pr.O_HFL_RECT] == 1.0 or ro[pr.O_HAM_RECT] == 1.0:
                 ham_len = _pos(ham_len)
             lean = ro[pr.O_KLEAN_SIGN] * k_lean * (gait[G_THETA_TO + leg] - theta_ref)
             stim[o + HFL] = s0 + lean + G_HFL * hfl_len - G_HAMHFL * ham_len

@@ -239,6 +239,23 @@ def test_hfl_length_rectification_changes_swing_hfl_when_ham_is_short():
     assert a[HFL] == b[HFL] == 0.01
 
 
+def test_ham_hfl_rectified_rectifies_only_the_ham_term_of_swing_hfl():
+    t1 = TABLE_I
+    # a short HFL (l_HFL < l_off_HFL: negative length term) and a short HAM
+    short_hfl = t1["l_off_HFL"] - 0.05
+    obs = swing_obs(theta=t1["theta_ref"], l_hfl=short_hfl + 0.3, l_ham=0.8)
+    ham_only = controller_output(pr.table1().with_values(ham_hfl_rectified=True), obs)
+    hfl_term = t1["G_HFL"] * 0.25
+    assert ham_only[HFL] == pytest.approx(0.01 + hfl_term, abs=1e-12)  # HAM term gone
+    obs = swing_obs(theta=t1["theta_ref"] + 0.2, l_hfl=short_hfl, l_ham=0.8)
+    ham_only = controller_output(pr.table1().with_values(ham_hfl_rectified=True), obs)
+    both = controller_output(pr.table1().with_values(hfl_length_rectified=True), obs)
+    lean = t1["k_lean"] * 0.2  # take-off lean (theta_TO latched from the initial stance)
+    # the HFL length term stays unrectified (negative) with ham_hfl_rectified alone
+    assert ham_only[HFL] == pytest.approx(0.01 + lean + t1["G_HFL"] * -0.05, abs=1e-12)
+    assert both[HFL] == pytest.approx(0.01 + lean, abs=1e-12)  # both terms rectified
+
+
 def test_k_lean_sign_flips_the_take_off_lean_term_of_swing_hfl():
     t1 = TABLE_I
     lean = 0.1
