@@ -28,7 +28,8 @@ that just touched down, "trail" the other) the script integrates each torque twi
 touchdown to the trunk's largest forward pitch within 0-30 % of the cycle: the pitch each term
 alone would have produced, in degrees; with the pitch rate at touchdown times the interval, the
 terms sum to the pitch rise. Printed: the mean over cycles of both legs, per run, and the mean
-torque of each term over 4 % bins of the cycle.
+torque of each term over 4 % bins of the cycle; for more than six runs, the range and median of
+each term over the runs and each forward source's share. Runs that fell are left out.
 """
 
 from __future__ import annotations
@@ -174,6 +175,35 @@ def markdown(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
+#: the forward-pitching sources whose shares pooled() reports
+FORWARD = ("hip_trail", "reaction_horizontal", "reaction_vertical_static",
+           "reaction_vertical_dynamic")
+#: more runs than this are printed pooled (range and median) instead of one column each
+MAX_COLUMNS = 6
+
+
+def pooled(results: list[dict]) -> str:
+    """Range (median) of each contribution over many runs, and each forward source's median
+    share of their sum."""
+    def cell(values: list[float], fmt: str = "+.1f") -> str:
+        return (f"{min(values):{fmt}} … {max(values):{fmt}} "
+                f"({statistics.median(values):{fmt}})")
+
+    lines = [f"| from touchdown to the trunk's peak pitch [deg], {len(results)} runs "
+             "| range (median) | median share of the forward push |", "|---|---|---|"]
+    for k, label in TERMS:
+        vals = [r["mean"][k] for r in results]
+        share = ""
+        if k in FORWARD:
+            frac = [r["mean"][k] / sum(r["mean"][f] for f in FORWARD) for r in results]
+            share = f"{100 * statistics.median(frac):.0f} %"
+        lines.append(f"| {label} | {cell(vals)} | {share} |")
+    for k, label, fmt in (("pitch_rise", "**pitch rise**", ".1f"),
+                          ("peak_pct", "peak at [% cycle]", ".0f")):
+        lines.append(f"| {label} | {cell([r['mean'][k] for r in results], fmt)} | |")
+    return "\n".join(lines)
+
+
 def profile_markdown(res: dict) -> str:
     """Mean torque of each term over 4 % bins of the cycle [N m, forward positive]."""
     lines = ["| % cycle | " + " | ".join(res["profile_terms"]) + " |",
@@ -188,15 +218,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("runs", nargs="+", type=Path, help="geyer-gait simulate output folders")
     ap.add_argument("--json", type=Path, help="also write the results here")
     a = ap.parse_args(argv)
-    results = [budget(p) for p in a.runs]
+    results = []
+    for p in a.runs:
+        summary = p / "summary.json"
+        if summary.is_file() and json.loads(summary.read_text()).get("fell"):
+            print(f"{p}: fell, left out", file=sys.stderr)
+            continue
+        results.append(budget(p))
+    if not results:
+        raise SystemExit("trunk_budget: no run that did not fall")
+    if len(results) > MAX_COLUMNS:
+        print(pooled(results))
+        return _write(a.json, results)
     print(markdown(results))
     for r in results:
         if r["profile_Nm"]:
             print(f"\n{Path(r['run']).name}: torques on the HAT [N m, forward positive]\n")
             print(profile_markdown(r))
-    if a.json:
-        a.json.parent.mkdir(parents=True, exist_ok=True)
-        a.json.write_text(json.dumps(results, indent=1))
+    return _write(a.json, results)
+
+
+def _write(path: Path | None, results: list[dict]) -> int:
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(results, indent=1))
     return 0
 
 

@@ -57,3 +57,9 @@ def test_command_prints_the_table_and_names_a_bad_folder(walk: Path, tmp_path: P
     assert saved[0]["mean"] == tb.budget(walk)["mean"]  # same recording, same numbers
     with pytest.raises(SystemExit, match="has no timeseries.csv"):
         tb.budget(tmp_path)
+    # many runs print pooled: range (median) and each forward source's share of the push
+    table = tb.pooled(saved * (tb.MAX_COLUMNS + 1))
+    m = saved[0]["mean"]
+    push = sum(m[k] for k in tb.FORWARD)
+    assert f"({m['hip_trail']:+.1f}) | {100 * m['hip_trail'] / push:.0f} % |" in table
+    assert f"{tb.MAX_COLUMNS + 1} runs" in table
