@@ -446,15 +446,25 @@ def test_the_experiments_data_files_load_as_declared() -> None:
     from geyer_env.optimize import space as sp
 
     young = pr.load("young-1.3")
-    for f in sorted((REPO / "experiments" / "params").glob("*.toml")):
+    declared = {"young-1.3-lean4.toml": {"theta_ref"},
+                "young-1.3-retraction.toml": {"swing_retraction_drive"},
+                "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
+    files = sorted((REPO / "experiments" / "params").glob("*.toml"))
+    assert {f.name for f in files} == set(declared)
+    for f in files:
         p = pr.load(f)
         changed = {k for k in young.reflex if p.reflex[k] != young.reflex[k]}
         changed |= {k for k in young.options if p.options[k] != young.options[k]}
-        assert len(changed) == 1, f"{f.name} changes {changed} of young-1.3"
+        assert changed == declared[f.name], f"{f.name} changes {changed} of young-1.3"
+    hamrect = pr.load(REPO / "experiments/params/young-1.3-hamrect.toml")
+    assert hamrect.options["ham_hfl_rectified"] is True and hamrect.reflex["G_HFL"] == 1.0
     assert pr.load(REPO / "experiments/params/young-1.3-retraction.toml").options[
         "swing_retraction_drive"] == 0.1
     for f in sorted((REPO / "experiments" / "spaces").glob("*.toml")):
         assert sp.load(f).names
+    capped = sp.load(REPO / "experiments/spaces/kp-capped.toml").ranges
+    assert (capped["k_p"].low, capped["k_p"].high) == (1.78, 3.0)
+    assert capped["k_d"] == sp.load("table1").ranges["k_d"]  # the rest is Table I's
     ta = cn.resolve([str(REPO / "experiments/conditions/ta-stretch-reflex.toml")])
     cmus = ta.kernel(0.0005, 0).cmus
     i_ta = [7 * leg + 1 for leg in range(2)]  # TA of both legs, nothing else
