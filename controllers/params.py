@@ -135,7 +135,8 @@ OPTIONS: dict[str, Choice] = {
 
 # Positions of the options in the compiled option vector (enumerations as small integers).
 O_HFL_RECT, O_TA_RECT, O_TRAILING, O_GATING, O_S0_IN_GATE, O_KLEAN_SIGN, O_GLU_KP, O_STANCE_DELAY, \
-    O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0, O_HAM_RECT = range(15)
+    O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0, \
+    O_HAM_RECT = range(15)
 N_OPTIONS = 15
 
 
