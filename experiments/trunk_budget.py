@@ -125,29 +125,23 @@ def budget(run_dir: Path) -> dict:
              "reaction_vertical_dynamic", "residual")
     for leg in range(2):
         lead, trail = ("hip_r", "hip_l") if leg == 0 else ("hip_l", "hip_r")
+        series = {"hip_lead": tq[lead], "hip_trail": tq[trail], **{k: tq[k] for k in order[2:]}}
         for cy in cycles[leg]:
             n = cy.end - cy.start
             w = slice(cy.start, cy.start + int(0.30 * n) + 1)
             peak = cy.start + int(np.argmax(th[w]))
             seg = slice(cy.start, peak + 1)
-            terms = {"hip_lead": tq[lead][seg], "hip_trail": tq[trail][seg]}
-            terms.update({k: tq[k][seg] for k in order[2:]})
-            row = {k: math.degrees(_double_integral(v, dt) / inertia) for k, v in terms.items()}
+            row = {k: math.degrees(_double_integral(series[k][seg], dt) / inertia)
+                   for k in order}
             row["rate_at_touchdown"] = math.degrees(dth[cy.start] * (peak - cy.start) * dt)
             row["pitch_rise"] = math.degrees(th[peak] - th[cy.start])
             row["peak_pct"] = 100.0 * (peak - cy.start) / n
             per_cycle.append(row)
-            bins = []
-            for q in PROFILE_BINS:
-                i0 = cy.start + int(n * q / 100)
-                i1 = cy.start + int(n * (q + 4) / 100)
-                if i0 < 0:
-                    break
-                bins.append([float(np.mean(
-                    (tq[lead] if k == "hip_lead" else tq[trail] if k == "hip_trail"
-                     else tq[k])[i0:i1])) for k in order])
-            if len(bins) == len(PROFILE_BINS):
-                profile.append(bins)
+            edges = [(cy.start + int(n * q / 100), cy.start + int(n * (q + 4) / 100))
+                     for q in PROFILE_BINS]
+            if edges[0][0] >= 0:  # a cycle too early for the pre-touchdown bins is left out
+                profile.append([[float(np.mean(series[k][i0:i1])) for k in order]
+                                for i0, i1 in edges])
     mean = {k: statistics.fmean(r[k] for r in per_cycle) for k in per_cycle[0]}
     rms = float(np.sqrt(np.mean(tq["I_ddtheta"] ** 2)))
     return {"run": str(run_dir), "cycles": len(per_cycle), "mean": mean,
