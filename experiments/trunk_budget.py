@@ -68,12 +68,11 @@ def hat_body() -> tuple[float, float, float]:
 def torques(run, mass: float, inertia: float, h: float) -> dict[str, np.ndarray]:
     """Per sample: I theta'' and each torque on the HAT about its COM [N m], forward positive.
     ``hip_r``/``hip_l`` per leg; the reaction split as in the module docstring."""
-    from geyer_env.fitness import head_acceleration
+    from geyer_env.fitness import head_acceleration_series
 
     c = run.column
     th, dth, ddth = c("obs_theta"), c("obs_dtheta"), c("trunk_ddtheta_rad_s2")
-    law = getattr(head_acceleration, "py_func", head_acceleration)
-    ax, az = np.vectorize(law)(c("hip_ax_m_s2"), c("hip_az_m_s2"), th, dth, ddth, h)
+    ax, az = head_acceleration_series(c("hip_ax_m_s2"), c("hip_az_m_s2"), th, dth, ddth, h)
     g = 9.81
     fx, fz = mass * ax, mass * (az + g)
     out = {"I_ddtheta": inertia * ddth,

@@ -135,6 +135,14 @@ def head_acceleration(ax_hip: float, az_hip: float, theta: float, dtheta: float,
     return ax_hip + h * (ddtheta * c - w2 * s), az_hip - h * (ddtheta * s + w2 * c)
 
 
+def head_acceleration_series(ax_hip: np.ndarray, az_hip: np.ndarray, theta: np.ndarray,
+                             dtheta: np.ndarray, ddtheta: np.ndarray, h: float) -> tuple:
+    """:func:`head_acceleration` over recorded arrays (same units), for the analysis: the law's
+    Python body, element by element, so that reading a recording needs no compiled code."""
+    law = getattr(head_acceleration, "py_func", head_acceleration)
+    return np.vectorize(law)(ax_hip, az_hip, theta, dtheta, ddtheta, h)
+
+
 @njit(cache=True)
 def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
                 lam: float = 0.0, gam: float = 0.0, eta: float = 0.0) -> tuple:

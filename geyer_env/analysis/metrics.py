@@ -87,8 +87,8 @@ def head_stability(run: Run, cycles: list[list[Cycle]]) -> dict[str, float | Non
     (forward-backward) and ``head_acc_rms_vertical_m_s2``, of the HAT point
     ``head_acc_height_m`` above the hip (the run's head height, fitness.HEAD_HEIGHT unless its
     fitness set one), from the recorded hip and trunk accelerations
-    (fitness.head_acceleration); None for a run recorded without them."""
-    from geyer_env.fitness import HEAD_HEIGHT, head_acceleration
+    (fitness.head_acceleration_series); None for a run recorded without them."""
+    from geyer_env.fitness import HEAD_HEIGHT, head_acceleration_series
 
     h = float((run.summary.get("gait_measures") or {}).get("head_height_m", HEAD_HEIGHT))
     out: dict[str, float | None] = {"head_acc_height_m": h, "head_acc_rms_ap_m_s2": None,
@@ -97,9 +97,7 @@ def head_stability(run: Run, cycles: list[list[Cycle]]) -> dict[str, float | Non
         return out
     i0, i1 = cycles[0][0].start, cycles[0][-1].end
     cols = [run.column(c)[i0:i1] for c in HEAD_COLUMNS]
-    # the compiled law's Python body: the same formula without loading numba's cache (1 s)
-    law = getattr(head_acceleration, "py_func", head_acceleration)
-    ax, az = np.vectorize(law)(cols[0], cols[1], cols[3], cols[4], cols[2], h)
+    ax, az = head_acceleration_series(cols[0], cols[1], cols[3], cols[4], cols[2], h)
     out["head_acc_rms_ap_m_s2"] = float(np.sqrt(np.mean(ax * ax)))
     out["head_acc_rms_vertical_m_s2"] = float(np.sqrt(np.mean(az * az)))
     return out
