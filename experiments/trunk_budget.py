@@ -51,6 +51,8 @@ TERMS = [("rate_at_touchdown", "pitch rate at touchdown x interval"),
          ("reaction_vertical_static", "hip force, vertical: static m g h sin(theta)"),
          ("reaction_vertical_dynamic", "hip force, vertical: the rest (collision)"),
          ("residual", "budget residual")]
+#: the torque terms (all of TERMS but the initial rate), in table order
+TORQUES = tuple(k for k, _ in TERMS if k != "rate_at_touchdown")
 PROFILE_BINS = range(-8, 40, 4)  # % of the cycle, start of each 4 % bin
 
 
@@ -93,7 +95,7 @@ def torques(run, mass: float, inertia: float, h: float) -> dict[str, np.ndarray]
 
 
 def _double_integral(x: np.ndarray, dt: float) -> float:
-    """int_0^T int_0^t x dt' dt for samples x (trapezoid inside, rectangle outside)."""
+    """int_0^T int_0^t x dt' dt for samples x spaced dt (trapezoid rule, both integrals)."""
     rate = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * dt)])
     return float(np.sum(0.5 * (rate[1:] + rate[:-1])) * dt)
 
@@ -120,8 +122,7 @@ def budget(run_dir: Path) -> dict:
     th, dth, dt = run.column("obs_theta"), run.column("obs_dtheta"), run.dt
     per_cycle: list[dict[str, float]] = []
     profile: list[list[list[float]]] = []
-    order = ("hip_lead", "hip_trail", "reaction_horizontal", "reaction_vertical_static",
-             "reaction_vertical_dynamic", "residual")
+    order = TORQUES
     for leg in range(2):
         lead, trail = ("hip_r", "hip_l") if leg == 0 else ("hip_l", "hip_r")
         series = {"hip_lead": tq[lead], "hip_trail": tq[trail], **{k: tq[k] for k in order[2:]}}
