@@ -128,6 +128,11 @@ OPTIONS: dict[str, Choice] = {
         "not in GH2010 (0 = off): stimulation added to GLU of a swing leg whose hip extends "
         "(retracting, terminal swing), a feedforward hip extension before touchdown as adults "
         "show", numeric=True),
+    "lead_leg_hip_drive": Choice(
+        0.0, (0.0, 1.0),
+        "not in GH2010 (0 = off): stimulation added to HAM and GLU of the leading leg in double "
+        "support (loading response), a feedforward hip extension timed like the trailing leg's "
+        "delta_S, against the trunk's forward pitch after touchdown", numeric=True),
     "initial_trunk_pitch_deg": Choice(
         0.0, (-30.0, 30.0), "trunk pitch of the initial state [deg], forward positive",
         numeric=True),
@@ -136,8 +141,8 @@ OPTIONS: dict[str, Choice] = {
 # Positions of the options in the compiled option vector (enumerations as small integers).
 O_HFL_RECT, O_TA_RECT, O_TRAILING, O_GATING, O_S0_IN_GATE, O_KLEAN_SIGN, O_GLU_KP, O_STANCE_DELAY, \
     O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0, \
-    O_HAM_RECT = range(15)
-N_OPTIONS = 15
+    O_HAM_RECT, O_LEAD_DRIVE = range(16)
+N_OPTIONS = 16
 
 
 @dataclass(frozen=True)
@@ -173,6 +178,7 @@ class ReflexParams:
         v[O_SWING_RET] = float(o["swing_retraction_drive"])
         v[O_THETA0] = float(o["initial_trunk_pitch_deg"])
         v[O_HAM_RECT] = float(o["ham_hfl_rectified"])
+        v[O_LEAD_DRIVE] = float(o["lead_leg_hip_drive"])
         return v
 
     def with_values(self, **changes: Any) -> ReflexParams:

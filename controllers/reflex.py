@@ -244,8 +244,10 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
                 ham = S0_BAL + pd_ham * gate
                 glu = S0_BAL + pd_glu * gate
                 hfl = S0_BAL + pd_hfl * gate
-            stim[o + HAM] = ham
-            stim[o + GLU] = glu - delta_S * dsi
+            # leading leg in double support: the other leg is the trailing one
+            lead = ro[pr.O_LEAD_DRIVE] * gait[G_TRAILING + 1 - leg]
+            stim[o + HAM] = ham + lead
+            stim[o + GLU] = glu - delta_S * dsi + lead
             stim[o + HFL] = hfl + delta_S * dsi
         else:
             stim[o + SOL] = s0

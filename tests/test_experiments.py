@@ -448,6 +448,7 @@ def test_the_experiments_data_files_load_as_declared() -> None:
     young = pr.load("young-1.3")
     declared = {"young-1.3-lean4.toml": {"theta_ref"},
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
+                "young-1.3-lead.toml": {"lead_leg_hip_drive"},
                 "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
     files = sorted((REPO / "experiments" / "params").glob("*.toml"))
     assert {f.name for f in files} == set(declared)
@@ -460,6 +461,8 @@ def test_the_experiments_data_files_load_as_declared() -> None:
     assert hamrect.options["ham_hfl_rectified"] is True and hamrect.reflex["G_HFL"] == 1.0
     assert pr.load(REPO / "experiments/params/young-1.3-retraction.toml").options[
         "swing_retraction_drive"] == 0.1
+    assert pr.load(REPO / "experiments/params/young-1.3-lead.toml").options[
+        "lead_leg_hip_drive"] == 0.25
     for f in sorted((REPO / "experiments" / "spaces").glob("*.toml")):
         assert sp.load(f).names
     capped = sp.load(REPO / "experiments/spaces/kp-capped.toml").ranges

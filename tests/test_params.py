@@ -319,3 +319,28 @@ def test_swing_retraction_drive_adds_to_glu_of_a_retracting_swing_leg_only():
     steps = int(round(0.005 / dt))
     assert glu[k0 + steps - 1] == glu[k0 - 1]
     assert glu[k0 + steps] == pytest.approx(glu[k0 - 1] + drive, abs=1e-15)
+
+
+def test_lead_leg_hip_drive_adds_to_ham_and_glu_of_the_leading_leg_in_double_support_only():
+    """In double support the leading leg's HAM and GLU get exactly the drive, nothing else
+    changes; in single support (or off, the default 0) the controller is GH2010's."""
+    drive = 0.25
+    on_set = pr.table1().with_values(lead_leg_hip_drive=drive)
+    obs = np.zeros(ob.SIZE)
+    obs[ob.LOAD:ob.LOAD + 2] = 0.5          # both feet loaded: double support
+    obs[ob.GRF:ob.GRF + 2] = 0.5
+    obs[ob.THETA] = TABLE_I["theta_ref"]    # no balance error: HAM = GLU = S0_BAL
+    obs[ob.ANKLE_X:ob.ANKLE_X + 2] = (-0.3, 0.3)  # right ankle behind: right trails
+    off, on = controller_output(pr.table1(), obs), controller_output(on_set, obs)
+    expected = np.zeros(14)
+    expected[[7 + HAM, 7 + GLU]] = drive     # left (leading) leg
+    np.testing.assert_allclose(on - off, expected, rtol=0, atol=1e-15)
+    assert off[7 + HAM] == pytest.approx(TABLE_I["S0_BAL"], abs=1e-12)
+    obs[ob.ANKLE_X:ob.ANKLE_X + 2] = (0.3, -0.3)  # now the left leg trails
+    expected = np.zeros(14)
+    expected[[HAM, GLU]] = drive
+    np.testing.assert_allclose(controller_output(on_set, obs) - controller_output(
+        pr.table1(), obs), expected, rtol=0, atol=1e-15)
+    single = swing_obs(theta=TABLE_I["theta_ref"], l_hfl=0.8, l_ham=0.8)
+    np.testing.assert_array_equal(controller_output(on_set, single),
+                                  controller_output(pr.table1(), single))
