@@ -20,6 +20,11 @@ follows: per study the aged-minus-young lean, and per trend, over all (study, ag
 pairs, the correlation of the aged-minus-young difference of the trend's metric with the
 lean difference, and how often the trend is confirmed by the pairs whose aged model leans
 further forward than its young one and by the others.
+
+Where the studies hold at least three distinct young models (and the trend values), a last
+section scores the trends against their spread (``noise_floor``): the count that one young
+model "confirms" against another, and per trend the aged-minus-young change in units of the
+young models' SD.
 """
 
 from __future__ import annotations
@@ -104,6 +109,79 @@ def posture(studies: list[dict]) -> dict | None:
             "mean_confirmed_back": statistics.fmean(back) if back else None}
 
 
+def _sign(expected: str) -> int:
+    return {"increase": 1, "decrease": -1}[expected]
+
+
+def noise_floor(studies: list[dict]) -> dict | None:
+    """The trends against the spread between optimised young gaits; None without trend values
+    or with fewer than three distinct young models.
+
+    The young models of the pooled studies are different optima of the same young
+    optimisation (other seeds, fitness variants), so their spread per metric, SD_young, is what
+    re-optimisation alone changes. Scored by the same sign rule as the aged models, one young
+    model against another (every ordered pair of distinct ones) confirms the "null" count: by
+    symmetry about half of the trends on average, and its spread says how far a count can move
+    without any ageing. Per trend and aged model, each study's aged-minus-young difference in
+    SD_young units, signed so that positive is the literature's direction (the effect); a trend
+    is confirmed "beyond the noise" by a study whose effect exceeds +1."""
+    if any(not isinstance(t.get(n), (int, float)) for s in studies for t in s["trends"]
+           for n in ("young", *AGED)):
+        return None
+    young: dict[tuple, list[float]] = {}
+    for s in studies:
+        v = [float(t["young"]) for t in s["trends"]]
+        young.setdefault(tuple(round(x, 9) for x in v), v)
+    ys = list(young.values())
+    if len(ys) < 3:
+        return None
+    trends = studies[0]["trends"]
+    signs = [_sign(t["expected"]) for t in trends]
+    sd = [statistics.stdev(y[i] for y in ys) for i in range(len(trends))]
+    null = [sum(1 for i, g in enumerate(signs) if g * (b[i] - a[i]) > 0)
+            for a in ys for b in ys if a is not b]
+    rows, beyond = [], {a: [0] * len(studies) for a in AGED}
+    for i, t in enumerate(trends):
+        row = {"metric": t["metric"], "sd_young": sd[i]}
+        for a in AGED:
+            eff = [signs[i] * (s["trends"][i][a] - s["trends"][i]["young"]) / sd[i]
+                   if sd[i] > 0 else math.nan for s in studies]
+            row[f"{a}_effect"] = eff
+            row[f"{a}_mean_effect"] = statistics.fmean(eff)
+            row[f"{a}_beyond"] = sum(e > 1.0 for e in eff)
+            for k, e in enumerate(eff):
+                beyond[a][k] += e > 1.0
+        rows.append(row)
+    summary = {a: {"beyond_counts": beyond[a], "beyond_mean": statistics.fmean(beyond[a]),
+                   "robust_confirmed": sum(r[f"{a}_mean_effect"] > 1.0 for r in rows),
+                   "robust_contradicted": sum(r[f"{a}_mean_effect"] < -1.0 for r in rows)}
+               for a in AGED}
+    return {"n_young": len(ys), "null_counts": null, "null_mean": statistics.fmean(null),
+            "null_sd": statistics.stdev(null), "null_min": min(null), "null_max": max(null),
+            "rows": rows, "summary": summary}
+
+
+def noise_markdown(nf: dict, n: int, total: int) -> str:
+    lines = [f"Against the spread of the {nf['n_young']} distinct young models: one young model "
+             f"scored against another confirms {nf['null_mean']:.1f} ± {nf['null_sd']:.1f} "
+             f"of {total} (range {nf['null_min']}–{nf['null_max']}, "
+             f"{len(nf['null_counts'])} ordered pairs). Effect = (aged − young) / SD_young, "
+             "positive in the literature's direction.", "",
+             "| trend | SD_young | aged-1.0 mean effect | beyond +1 | aged-1.3 mean effect "
+             "| beyond +1 |", "|---|---|---|---|---|---|"]
+    for r in nf["rows"]:
+        lines.append(f"| {r['metric']} | {r['sd_young']:.3g} | "
+                     + " | ".join(f"{r[f'{a}_mean_effect']:+.2f} | {r[f'{a}_beyond']}/{n}"
+                                  for a in AGED) + " |")
+    sm = nf["summary"]
+    lines.append("| **confirmed beyond +1 per study, mean** | | | "
+                 + " | | ".join(f"{sm[a]['beyond_mean']:.1f}" for a in AGED) + " |")
+    lines.append("| **trends with mean effect > +1 / < −1** | | "
+                 + " | | ".join(f"{sm[a]['robust_confirmed']} / {sm[a]['robust_contradicted']}"
+                                for a in AGED) + " | |")
+    return "\n".join(lines)
+
+
 def consensus(studies: list[dict]) -> dict:
     """Per-trend verdicts and the pooled counts of ``studies`` (parsed study.json files)."""
     metrics = [t["metric"] for t in studies[0]["trends"]]
@@ -138,7 +216,7 @@ def consensus(studies: list[dict]) -> dict:
                           o["step_length_m"] < y["step_length_m"]
                           and o["cadence_steps_per_min"] > y["cadence_steps_per_min"])})
     return {"n": n, "total": len(metrics), "rows": rows, "pooled": pooled, "steps": steps,
-            "posture": posture(studies)}
+            "posture": posture(studies), "noise": noise_floor(studies)}
 
 
 def markdown(res: dict, labels: list[str]) -> str:
@@ -166,6 +244,8 @@ def markdown(res: dict, labels: list[str]) -> str:
                      f"{'yes' if s['shorter_and_more_frequent'] else 'no'} |")
     if res.get("posture"):
         lines += ["", posture_markdown(res["posture"])]
+    if res.get("noise"):
+        lines += ["", noise_markdown(res["noise"], n, total)]
     return "\n".join(lines)
 
 

@@ -300,6 +300,50 @@ def test_trend_consensus_relates_the_trends_to_the_trunk_lean(tmp_path: Path) ->
     assert "| m0 | +0.9" in md.read_text() and "| 1 | 8.0 | -4.0 | +2.0 |" in md.read_text()
 
 
+def test_trend_consensus_scores_the_trends_against_the_young_models_spread(
+        tmp_path: Path) -> None:
+    # m0 (expected increase) and m1 (expected decrease); studies a and d share their young
+    # model, so three distinct young models set SD_young
+    young = {"a": (10.0, 5.0), "b": (12.0, 4.0), "c": (14.0, 6.0), "d": (10.0, 5.0)}
+    aged = {"a": ((13.0, 4.5), (9.0, 5.5)), "b": ((12.5, 2.0), (12.0, 4.0)),
+            "c": ((10.0, 6.5), (17.0, 5.9)), "d": ((10.5, 2.5), (11.0, 5.0))}
+    paths = []
+    for name, y in young.items():
+        trends = []
+        for i, (m, exp) in enumerate((("m0", "increase"), ("m1", "decrease"))):
+            v = {"young": y[i], "aged-1.0": aged[name][0][i], "aged-1.3": aged[name][1][i]}
+            g = 1 if exp == "increase" else -1
+            trends.append({"metric": m, "expected": exp, **v,
+                           **{f"{a}_confirmed": g * (v[a] - v["young"]) > 0
+                              for a in ("aged-1.0", "aged-1.3")}})
+        d = tmp_path / name
+        d.mkdir()
+        st = {n: {"step_length_m": 0.8, "cadence_steps_per_min": 90.0}
+              for n in ("young", "aged-1.0", "aged-1.3")}
+        (d / "study.json").write_text(json.dumps({"trends": trends, "spatiotemporal": st}))
+        paths.append(str(d))
+    js, md = tmp_path / "n.json", tmp_path / "n.md"
+    r = run("trend_consensus.py", *paths, "--json", str(js), "--out", str(md), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    nf = json.loads(js.read_text())["noise"]
+    assert nf["n_young"] == 3
+    sd0, sd1 = np.std([10, 12, 14], ddof=1), np.std([5, 4, 6], ddof=1)   # 2.0, 1.0
+    assert [row["sd_young"] for row in nf["rows"]] == pytest.approx([sd0, sd1])
+    # six ordered pairs of distinct young models: a->b confirms m0 and m1 (2), b->a none (0),
+    # a->c m0 (1), c->a m1 (1), b->c m0 (1), c->b m1 (1)
+    assert sorted(nf["null_counts"]) == [0, 1, 1, 1, 1, 2]
+    assert nf["null_mean"] == pytest.approx(1.0)
+    m0, m1 = nf["rows"]
+    assert m0["aged-1.0_effect"] == pytest.approx([1.5, 0.25, -2.0, 0.25])
+    assert m1["aged-1.0_effect"] == pytest.approx([0.5, 2.0, -0.5, 2.5])
+    assert m0["aged-1.0_beyond"] == 1 and m1["aged-1.0_beyond"] == 2
+    assert m0["aged-1.3_effect"] == pytest.approx([-0.5, 0.0, 1.5, 0.5])
+    assert nf["summary"]["aged-1.0"]["beyond_counts"] == [1, 1, 0, 1]
+    s10 = nf["summary"]["aged-1.0"]   # mean effects: m0 0.0, m1 +1.125
+    assert (s10["robust_confirmed"], s10["robust_contradicted"]) == (1, 0)
+    assert "| m0 | 2 | +0.00 | 1/4 |" in md.read_text()
+
+
 def _cycles_csv(path: Path, curves: dict[str, np.ndarray]) -> None:
     """A cycles.csv with the given mean curves on side 'both' (and a decoy on side 'r')."""
     path.parent.mkdir(parents=True, exist_ok=True)
