@@ -124,7 +124,9 @@ def noise_floor(studies: list[dict]) -> dict | None:
     symmetry about half of the trends on average, and its spread says how far a count can move
     without any ageing. Per trend and aged model, each study's aged-minus-young difference in
     SD_young units, signed so that positive is the literature's direction (the effect); a trend
-    is confirmed "beyond the noise" by a study whose effect exceeds +1."""
+    is confirmed "beyond the noise" by a study whose effect exceeds +1, and by the pooled
+    studies if the mean effect is positive (the average aged change against the average young
+    model's spread) or exceeds +1 (robustly)."""
     if any(not isinstance(t.get(n), (int, float)) for s in studies for t in s["trends"]
            for n in ("young", *AGED)):
         return None
@@ -153,6 +155,7 @@ def noise_floor(studies: list[dict]) -> dict | None:
                 beyond[a][k] += e > 1.0
         rows.append(row)
     summary = {a: {"beyond_counts": beyond[a], "beyond_mean": statistics.fmean(beyond[a]),
+                   "mean_confirmed": sum(r[f"{a}_mean_effect"] > 0.0 for r in rows),
                    "robust_confirmed": sum(r[f"{a}_mean_effect"] > 1.0 for r in rows),
                    "robust_contradicted": sum(r[f"{a}_mean_effect"] < -1.0 for r in rows)}
                for a in AGED}
@@ -176,6 +179,8 @@ def noise_markdown(nf: dict, n: int, total: int) -> str:
     sm = nf["summary"]
     lines.append("| **confirmed beyond +1 per study, mean** | | | "
                  + " | | ".join(f"{sm[a]['beyond_mean']:.1f}" for a in AGED) + " |")
+    lines.append("| **trends with mean effect > 0** | | "
+                 + " | | ".join(f"{sm[a]['mean_confirmed']}" for a in AGED) + " | |")
     lines.append("| **trends with mean effect > +1 / < −1** | | "
                  + " | | ".join(f"{sm[a]['robust_confirmed']} / {sm[a]['robust_contradicted']}"
                                 for a in AGED) + " | |")

@@ -341,6 +341,7 @@ def test_trend_consensus_scores_the_trends_against_the_young_models_spread(
     assert nf["summary"]["aged-1.0"]["beyond_counts"] == [1, 1, 0, 1]
     s10 = nf["summary"]["aged-1.0"]   # mean effects: m0 0.0, m1 +1.125
     assert (s10["robust_confirmed"], s10["robust_contradicted"]) == (1, 0)
+    assert s10["mean_confirmed"] == 1   # m0's mean effect is 0: not confirmed
     assert "| m0 | 2 | +0.00 | 1/4 |" in md.read_text()
 
 
