@@ -142,7 +142,7 @@ def noise_floor(studies: list[dict]) -> dict | None:
     sd = [statistics.stdev(y[i] for y in ys) for i in range(len(trends))]
     null = [sum(1 for i, g in enumerate(signs) if g * (b[i] - a[i]) > 0)
             for a in ys for b in ys if a is not b]
-    rows, beyond = [], {a: [0] * len(studies) for a in AGED}
+    rows = []
     for i, t in enumerate(trends):
         row = {"metric": t["metric"], "sd_young": sd[i]}
         for a in AGED:
@@ -151,9 +151,9 @@ def noise_floor(studies: list[dict]) -> dict | None:
             row[f"{a}_effect"] = eff
             row[f"{a}_mean_effect"] = statistics.fmean(eff)
             row[f"{a}_beyond"] = sum(e > 1.0 for e in eff)
-            for k, e in enumerate(eff):
-                beyond[a][k] += e > 1.0
         rows.append(row)
+    beyond = {a: [sum(r[f"{a}_effect"][k] > 1.0 for r in rows) for k in range(len(studies))]
+              for a in AGED}
     summary = {a: {"beyond_counts": beyond[a], "beyond_mean": statistics.fmean(beyond[a]),
                    "mean_confirmed": sum(r[f"{a}_mean_effect"] > 0.0 for r in rows),
                    "robust_confirmed": sum(r[f"{a}_mean_effect"] > 1.0 for r in rows),
