@@ -581,6 +581,29 @@ def test_resume_with_another_target_speed_is_refused(random_study, capsys, monke
     assert len(load(random_study, "walk").trials) == 4
 
 
+def test_a_study_from_before_an_option_existed_resumes(random_study, tmp_path, capsys,
+                                                        monkeypatch):
+    """An option missing from a study's stored start set did not exist when it was created, so
+    it had its default (GH2010's behaviour): the study resumes; a stored option that differs
+    from --params is refused."""
+    import shutil
+
+    work = tmp_path / "copy"
+    shutil.copytree(random_study, work)
+    opts = dict(load(work, "walk").user_attrs["start_options"])
+    del opts["lead_leg_hip_drive"]  # as stored by a study created before that option
+    load(work, "walk").set_user_attr("start_options", opts)
+    monkeypatch.chdir(work)
+    assert main(optimize_args("walk", "random", 5)) == 0
+    assert len(load(work, "walk").trials) == 5
+    opts["trailing_leg_rule"] = "touchdown_order"  # another start set than --params default
+    load(work, "walk").set_user_attr("start_options", opts)
+    capsys.readouterr()
+    assert main(optimize_args("walk", "random", 6)) == 2
+    assert "differs from it" in capsys.readouterr().err
+    assert len(load(work, "walk").trials) == 5
+
+
 def test_in_memory_storage_is_refused():
     with pytest.raises(ConfigError, match="in-memory"):
         st.sqlite_file("sqlite:///:memory:")

@@ -509,8 +509,10 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         if was != now:
             raise ConfigError(f"study '{study.study_name}' was created with {flag} {was:g}; "
                               f"got {now:g} (its trial values would not be comparable)")
-    if "start_reflex" in a and (a["start_reflex"] != start.reflex
-                                or a.get("start_options") != start.options):
+    # options the study predates took their defaults (as a partial parameter file does)
+    if "start_reflex" in a and (a["start_reflex"] != start.reflex or pr.from_mapping(
+            {"reflex": a["start_reflex"], "options": a.get("start_options") or {}}).options
+            != start.options):
         raise ConfigError(f"study '{study.study_name}' started from the set "
                           f"'{a.get('params')}'; --params {start.name} differs from it")
     if a.get("model_version", MODEL_VERSION) != MODEL_VERSION:
