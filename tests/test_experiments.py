@@ -345,6 +345,49 @@ def test_trend_consensus_scores_the_trends_against_the_young_models_spread(
     assert "| m0 | 2 | +0.00 | 1/4 |" in md.read_text()
 
 
+def test_reflex_shifts_counts_the_parameter_changes_of_the_aged_models(tmp_path: Path) -> None:
+    # three studies; G_TA rises in every aged model, G_SOL falls in aged-1.0 only; study c's
+    # aged-1.3 has l_off_TA at the Table I search bound 0.80
+    young_ta = {"a": 1.0, "b": 1.2, "c": 1.4}
+    paths = []
+    for name, ta in young_ta.items():
+        d = tmp_path / name
+        d.mkdir()
+        sets = {"young": {"G_TA": ta}, "aged-1.0": {"G_TA": ta + 0.5, "G_SOL": 1.0},
+                "aged-1.3": {"G_TA": ta + 0.3, "l_off_TA": 0.80 if name == "c" else 0.71}}
+        files = {}
+        for model, values in sets.items():
+            f = d / f"{model}.toml"
+            f.write_text("[reflex]\n" + "".join(f"{k} = {v}\n" for k, v in values.items()))
+            files[model] = str(f)
+        (d / "study.json").write_text(json.dumps({"trends": [], "spatiotemporal": {},
+                                                  "sets": files}))
+        paths.append(str(d))
+    js, md = tmp_path / "s.json", tmp_path / "s.md"
+    r = run("reflex_shifts.py", *paths, "--json", str(js), "--out", str(md), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(js.read_text())
+    assert (res["n"], res["n_young"]) == (3, 3)
+    rows = {row["name"]: row for row in res["rows"]}
+    ta = rows["G_TA"]
+    assert ta["sd_young"] == pytest.approx(0.2) and ta["young_median"] == pytest.approx(1.2)
+    assert (ta["aged-1.0"]["up"], ta["aged-1.0"]["down"]) == (3, 0)
+    assert ta["aged-1.0"]["median_change"] == pytest.approx(0.5)
+    assert ta["aged-1.0"]["median_change_sd"] == pytest.approx(2.5)
+    sol = rows["G_SOL"]  # Table I 1.2 -> 1.0 in aged-1.0; unchanged in aged-1.3
+    assert (sol["aged-1.0"]["down"], sol["aged-1.3"]["up"], sol["aged-1.3"]["down"]) == (3, 0, 0)
+    assert sol["aged-1.0"]["median_change_sd"] is None  # every young set has Table I's G_SOL
+    assert (rows["l_off_TA"]["aged-1.3"]["at_low"], rows["l_off_TA"]["aged-1.3"]["at_high"]) \
+        == (0, 1)
+    assert res["rows"][0]["name"] == "G_TA"  # the most one-sided change first
+    assert "| G_TA | 1.2 (1–1.4) | 3 / 0 | +0.5 (+2.5) | 0 / 0 |" in md.read_text()
+    no_sets = tmp_path / "x"
+    no_sets.mkdir()
+    (no_sets / "study.json").write_text(json.dumps({"trends": [], "spatiotemporal": {}}))
+    r = run("reflex_shifts.py", str(no_sets), cwd=tmp_path)
+    assert r.returncode != 0 and "names no 'sets'" in r.stderr
+
+
 def _cycles_csv(path: Path, curves: dict[str, np.ndarray]) -> None:
     """A cycles.csv with the given mean curves on side 'both' (and a decoy on side 'r')."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -513,6 +556,8 @@ def test_the_experiments_data_files_load_as_declared() -> None:
     capped = sp.load(REPO / "experiments/spaces/kp-capped.toml").ranges
     assert (capped["k_p"].low, capped["k_p"].high) == (1.78, 3.0)
     assert capped["k_d"] == sp.load("table1").ranges["k_d"]  # the rest is Table I's
+    held = sp.load(REPO / "experiments/spaces/ta-held.toml").names
+    assert set(sp.load("table1").names) - set(held) == {"G_TA", "l_off_TA", "G_SOLTA"}
     ta = cn.resolve([str(REPO / "experiments/conditions/ta-stretch-reflex.toml")])
     cmus = ta.kernel(0.0005, 0).cmus
     i_ta = [7 * leg + 1 for leg in range(2)]  # TA of both legs, nothing else
