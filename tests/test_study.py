@@ -46,12 +46,20 @@ def test_study_notebook_short(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     assert not (tmp_path / "nb" / "young" / "figures").exists()  # short mode: no figures
 
 
-def test_study_script_short(tmp_path: Path) -> None:
-    out = tmp_path / "s"
+@pytest.fixture(scope="module")
+def short_study(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """The study script in short mode: its output folder and the finished process."""
+    cwd = tmp_path_factory.mktemp("study")
+    out = cwd / "s"
     env = dict(os.environ, PYTHONPATH=str(REPO))
     r = subprocess.run([sys.executable, str(EXP / "aged_vs_young.py"), "--short", "--out",
-                        str(out)], capture_output=True, text=True, cwd=tmp_path, env=env,
+                        str(out)], capture_output=True, text=True, cwd=cwd, env=env,
                        timeout=300)
+    return out, r
+
+
+def test_study_script_short(short_study) -> None:
+    out, r = short_study
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "study.json").read_text())
     assert res["short"] and res["duration_s"] == 10.0
@@ -78,6 +86,45 @@ def test_study_script_short(tmp_path: Path) -> None:
     assert not avy._reusable(out / "aged-1.0", 10.0, "aged-1.0", ["aged", "weak-plantarflexors"])
     assert not avy._reusable(out / "young", 10.0, "young-1.3", ["aged"])
     assert not avy._reusable(out / "young", 20.0, "young-1.3", [])
+
+
+def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
+                                                                   tmp_path: Path) -> None:
+    """The counterfactual: each aged set with the named parameters of the young set (and only
+    those), walked under the study's conditions and scored against the study's young walk."""
+    from geyer_env.controllers import params as pr
+
+    study, _ = short_study
+    names = ["G_TA", "l_off_TA", "G_SOLTA"]
+    out, js = tmp_path / "r", tmp_path / "r.json"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, str(EXP / "restore_reflexes.py"), str(study), "--names",
+                        *names, "--duration", "10", "--out", str(out), "--json", str(js)],
+                       capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(js.read_text())
+    young = pr.load("young-1.3")
+    for a in ("aged-1.0", "aged-1.3"):
+        aged = pr.load(a)
+        restored = pr.load(out / f"1-{a}" / "params.toml")
+        for n in pr.REFLEX_NAMES:
+            assert restored.reflex[n] == (young if n in names else aged).reflex[n], n
+        walk = json.loads((out / f"1-{a}" / "walk" / "summary.json").read_text())
+        assert [c["name"] for c in walk["conditions"]] == ["aged"]
+        got = res["results"][0][a]
+        assert not got["fell"] and len(got["after"]) == 23
+        # the TA reflexes set the ankle at heel strike: restored, the landing angle changes
+        before = {t["metric"]: t[a] for t in json.loads((study / "study.json").read_text())
+                  ["trends"]}
+        assert abs(got["after_values"]["ankle_heel_strike_angle"]
+                   - before["ankle_heel_strike_angle"]) > 0.5
+        s = res["summary"][a]
+        if got["on_target"]:
+            assert s["mean_after"] == sum(got["after"].values())
+    assert "| fall | 0/1 | 0/1 |" in r.stdout
+    bad = subprocess.run([sys.executable, str(EXP / "restore_reflexes.py"), str(study),
+                          "--names", "G_TAA"], capture_output=True, text=True, env=env)
+    assert bad.returncode == 2 and "unknown reflex parameter 'G_TAA'" in bad.stderr
 
 
 @pytest.mark.parametrize("args, message", [
