@@ -97,14 +97,10 @@ def markdown(res: dict, labels: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from runner import studies_arguments, study_labels, write_report
+    from runner import studies_main
 
-    p = studies_arguments(__doc__, "the shifts")
-    a = p.parse_args(argv)
-    labels = study_labels(p, a, a.studies)
-    res = shifts([load(s) for s in a.studies])
-    write_report(markdown(res, labels), {"labels": labels, **res}, a)
-    return 0
+    return studies_main(__doc__, "the shifts", lambda paths: shifts([load(s) for s in paths]),
+                        markdown, argv)
 
 
 if __name__ == "__main__":

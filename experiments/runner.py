@@ -163,6 +163,18 @@ def study_labels(p: argparse.ArgumentParser, a: argparse.Namespace,
     return labels
 
 
+def studies_main(doc: str, what: str, analyse, markdown, argv: list[str] | None = None) -> int:
+    """The command line of the scripts that pool studies: ``analyse(paths)`` of the STUDY
+    arguments gives the result, ``markdown(result, labels)`` its report (see
+    :func:`studies_arguments`, :func:`write_report`)."""
+    p = studies_arguments(doc, what)
+    a = p.parse_args(argv)
+    labels = study_labels(p, a, a.studies)
+    res = analyse(a.studies)
+    write_report(markdown(res, labels), {"labels": labels, **res}, a)
+    return 0
+
+
 def write_report(md: str, data: dict, a: argparse.Namespace) -> None:
     """The markdown to ``--out`` (or stdout) and ``data`` to ``--json`` if given."""
     if a.out:

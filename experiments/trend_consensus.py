@@ -277,14 +277,10 @@ def posture_markdown(p: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from runner import studies_arguments, study_labels, write_report
+    from runner import studies_main
 
-    p = studies_arguments(__doc__, "the pooled result")
-    a = p.parse_args(argv)
-    labels = study_labels(p, a, a.studies)
-    res = consensus([load(s) for s in a.studies])
-    write_report(markdown(res, labels), {"labels": labels, **res}, a)
-    return 0
+    return studies_main(__doc__, "the pooled result",
+                        lambda paths: consensus([load(s) for s in paths]), markdown, argv)
 
 
 if __name__ == "__main__":
