@@ -24,7 +24,8 @@ further forward than its young one and by the others.
 Where the studies hold at least three distinct young models (and the trend values), a last
 section scores the trends against their spread (``noise_floor``): the count that one young
 model "confirms" against another, and per trend the aged-minus-young change in units of the
-young models' SD.
+young models' SD. Where every model's summary.json beside its study.json gives the metabolic
+cost of transport, a table of it and of the aged-to-young ratios closes the report.
 """
 
 from __future__ import annotations
@@ -107,6 +108,42 @@ def posture(studies: list[dict]) -> dict | None:
             "n_back": len(forward) - sum(forward), "rows": rows,
             "mean_confirmed_forward": statistics.fmean(fwd) if fwd else None,
             "mean_confirmed_back": statistics.fmean(back) if back else None}
+
+
+COT_KEY = "cost_of_transport_umberger_J_per_kg_m"
+
+
+def metabolic_cost(studies: list[dict]) -> dict | None:
+    """Per study the models' metabolic cost of transport (Umberger 2003, J/(kg m), from
+    DIR/MODEL/summary.json beside the study.json) and the aged-to-young ratios; None unless
+    every model of every study has one. Older adults walk at a higher metabolic cost."""
+    cot = []
+    for s in studies:
+        row = {}
+        for m in ("young", *AGED):
+            f = Path(s.get("_dir", ".")) / m / "summary.json"
+            try:
+                row[m] = float(json.loads(f.read_text())[COT_KEY])
+            except (OSError, KeyError, TypeError, ValueError):
+                return None
+        cot.append(row)
+    ratios = {a: [c[a] / c["young"] for c in cot] for a in AGED}
+    return {"cot": cot, "ratio": ratios,
+            "higher": {a: sum(r > 1.0 for r in ratios[a]) for a in AGED},
+            "median_ratio": {a: statistics.median(ratios[a]) for a in AGED}}
+
+
+def cost_markdown(mc: dict) -> str:
+    n = len(mc["cot"])
+    lines = ["| study | cost of transport young / aged-1.0 / aged-1.3 [J/(kg m)] "
+             "| aged-1.0 / young | aged-1.3 / young |", "|---|---|---|---|"]
+    for k, c in enumerate(mc["cot"]):
+        lines.append(f"| {k + 1} | {c['young']:.2f} / {c['aged-1.0']:.2f} / "
+                     f"{c['aged-1.3']:.2f} | " + " | ".join(
+                         f"{mc['ratio'][a][k]:.2f}" for a in AGED) + " |")
+    lines.append("| **higher than young; median ratio** | | " + " | ".join(
+        f"{mc['higher'][a]}/{n}; {mc['median_ratio'][a]:.2f}" for a in AGED) + " |")
+    return "\n".join(lines)
 
 
 def _sign(expected: str) -> int:
@@ -221,7 +258,8 @@ def consensus(studies: list[dict]) -> dict:
                           o["step_length_m"] < y["step_length_m"]
                           and o["cadence_steps_per_min"] > y["cadence_steps_per_min"])})
     return {"n": n, "total": len(metrics), "rows": rows, "pooled": pooled, "steps": steps,
-            "posture": posture(studies), "noise": noise_floor(studies)}
+            "posture": posture(studies), "noise": noise_floor(studies),
+            "metabolic_cost": metabolic_cost(studies)}
 
 
 def markdown(res: dict, labels: list[str]) -> str:
@@ -251,6 +289,8 @@ def markdown(res: dict, labels: list[str]) -> str:
         lines += ["", posture_markdown(res["posture"])]
     if res.get("noise"):
         lines += ["", noise_markdown(res["noise"], n, total)]
+    if res.get("metabolic_cost"):
+        lines += ["", cost_markdown(res["metabolic_cost"])]
     return "\n".join(lines)
 
 

@@ -249,6 +249,7 @@ def test_trend_consensus_counts_the_studies_confirming_each_trend(tmp_path: Path
     assert [s["shorter_and_more_frequent"] for s in res["steps"]] == [True, False, True]
     assert "| m0 | increase | YYY | 3/3 | YY. | 2/3 |" in out.read_text()
     assert res["posture"] is None  # no trend values, no trunk lean: no posture section
+    assert res["metabolic_cost"] is None  # no summary.json beside the study.json
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
     r = run("trend_consensus.py", str(a), str(bad), cwd=tmp_path)
@@ -321,6 +322,11 @@ def test_trend_consensus_scores_the_trends_against_the_young_models_spread(
         st = {n: {"step_length_m": 0.8, "cadence_steps_per_min": 90.0}
               for n in ("young", "aged-1.0", "aged-1.3")}
         (d / "study.json").write_text(json.dumps({"trends": trends, "spatiotemporal": st}))
+        cot = {"young": 3.5, "aged-1.0": 3.0 if name == "d" else 5.25, "aged-1.3": 4.2}
+        for model, c in cot.items():  # the models' summary.json beside the study.json
+            (d / model).mkdir()
+            (d / model / "summary.json").write_text(json.dumps(
+                {"cost_of_transport_umberger_J_per_kg_m": c}))
         paths.append(str(d))
     js, md = tmp_path / "n.json", tmp_path / "n.md"
     r = run("trend_consensus.py", *paths, "--json", str(js), "--out", str(md), cwd=tmp_path)
@@ -343,6 +349,11 @@ def test_trend_consensus_scores_the_trends_against_the_young_models_spread(
     assert (s10["robust_confirmed"], s10["robust_contradicted"]) == (1, 0)
     assert s10["mean_confirmed"] == 1   # m0's mean effect is 0: not confirmed
     assert "| m0 | 2 | +0.00 | 1/4 |" in md.read_text()
+    mc = json.loads(js.read_text())["metabolic_cost"]
+    assert mc["higher"] == {"aged-1.0": 3, "aged-1.3": 4}
+    assert mc["median_ratio"]["aged-1.0"] == pytest.approx(1.5)   # 1.5, 1.5, 1.5, 0.857
+    assert mc["ratio"]["aged-1.3"] == pytest.approx([1.2] * 4)
+    assert "| 4 | 3.50 / 3.00 / 4.20 | 0.86 | 1.20 |" in md.read_text()
 
 
 def test_reflex_shifts_counts_the_parameter_changes_of_the_aged_models(tmp_path: Path) -> None:
