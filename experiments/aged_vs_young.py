@@ -46,7 +46,7 @@ THESIS_TABLE_4_1 = {"young": {"speed_m_s": 1.3, "stride_frequency_hz": 0.92,
                     "aged-1.3": {"speed_m_s": 1.3, "stride_frequency_hz": 0.89,
                                  "stride_length_m": 1.46}}
 
-# (key in metrics.json, label, format)
+# (key in metrics.json, or else in summary.json, label, format)
 SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
                   ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
                   ("stride_time_s", "stride time [s]", ".3f"),
@@ -56,6 +56,8 @@ SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
                   ("swing_pct", "swing [% cycle]", ".1f"),
                   ("double_support_pct", "double support [% cycle]", ".1f"),
                   ("trunk_lean_mean_deg", "trunk forward lean, mean [deg]", ".1f"),
+                  ("cost_of_transport_umberger_J_per_kg_m",
+                   "metabolic cost of transport, Umberger 2003 [J/(kg m)]", ".2f"),
                   ("n_cycles", "cycles analysed", "d")]
 
 BAR = 18  # the bar: confirmed trends out of 23 for each aged model
@@ -148,8 +150,8 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
            "sets": {n: p for n, p, _ in models(sets)},
            "conditions": {n: c for n, _, c in models(sets, aged_conditions)},
            "commands": commands(duration, figures, sets, aged_conditions),
-           "spatiotemporal": {n: {k: metrics[n].get(k) for k, _, _ in SPATIOTEMPORAL}
-                              for n, _, _ in MODELS},
+           "spatiotemporal": {n: {k: {**summaries[n], **metrics[n]}.get(k)
+                                  for k, _, _ in SPATIOTEMPORAL} for n, _, _ in MODELS},
            "thesis_table_4_1": THESIS_TABLE_4_1,
            "trends": trend_rows(compares),
            "confirmed": {n: compares[n]["confirmed"] for n in AGED},

@@ -66,6 +66,9 @@ def test_study_script_short(short_study) -> None:
     for name in ("young", "aged-1.0", "aged-1.3"):
         st = res["spatiotemporal"][name]
         assert st["n_cycles"] >= 4 and st["cadence_steps_per_min"] > 60
+        summary = json.loads((out / name / "summary.json").read_text())
+        assert st["cost_of_transport_umberger_J_per_kg_m"] == summary[
+            "cost_of_transport_umberger_J_per_kg_m"] > 1.0
     assert abs(res["spatiotemporal"]["aged-1.0"]["speed_m_s"] - 1.0) < 0.05
     with (out / "trends.csv").open() as f:
         rows = list(csv.DictReader(f))
