@@ -29,7 +29,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from aged_fitness import SPEED_TOL, TARGETS  # noqa: E402
+from aged_fitness import off_target  # noqa: E402
 from runner import read_json, run, simulate_cmd  # noqa: E402
 from trend_consensus import AGED, load  # noqa: E402
 
@@ -67,8 +67,7 @@ def restore(study: dict, k: int, names: list[str], duration: float, out: Path) -
         r = {"study": study["_dir"], "fell": summary["fell"],
              "time_alive_s": summary["time_alive_s"], "speed_m_s": summary["mean_speed_m_s"],
              "before": {m: bool(t[f"{a}_confirmed"]) for m, t in verdicts.items()}}
-        r["on_target"] = (not r["fell"] and abs(r["speed_m_s"] - float(TARGETS[a][0]))
-                          <= SPEED_TOL)
+        r["on_target"] = not r["fell"] and not off_target({a: r["speed_m_s"]})
         if not r["fell"]:
             run(["geyer-gait", "analyze", str(run_dir / "walk"), "--no-figures"], out)
             cmp = json.loads(run(["geyer-gait", "compare", str(young_dir), str(run_dir / "walk"),
