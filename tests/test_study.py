@@ -130,6 +130,58 @@ def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
     assert bad.returncode == 2 and "unknown reflex parameter 'G_TAA'" in bad.stderr
 
 
+def test_trend_reach_scores_each_trial_by_the_trends_of_its_walk(short_study,
+                                                                  tmp_path: Path) -> None:
+    """The reachability search: its first trial is the start set, walked as the study walks it
+    and scored in memory exactly as ``compare`` scores the study's walk; a resumed search keeps
+    its trials, one with other settings is refused."""
+    import optuna
+
+    sys.path.insert(0, str(EXP))
+    try:
+        import trend_reach as tr
+    finally:
+        sys.path.remove(str(EXP))
+    study, _ = short_study
+    out = tmp_path / "reach"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    cmd = [sys.executable, str(EXP / "trend_reach.py"), "--young", str(study / "young"),
+           "--start", "aged-1.3", "--target-speed", "1.3", "--trials", "3",
+           "--trial-duration", "10", "--walk", "10", "--out", str(out)]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "result.json").read_text())
+    reach = optuna.load_study(study_name=tr.STUDY, storage=f"sqlite:///{out / 'study.db'}")
+    first = reach.trials[0]
+    from geyer_env.controllers import params as pr
+
+    start = pr.load("aged-1.3")
+    assert all(first.params[n] == start.reflex[n] for n in first.params)
+    counted = json.loads((study / "study.json").read_text())["confirmed"]["aged-1.3"]
+    assert first.user_attrs["confirmed"] == counted == res["start"]["confirmed"]
+    a = first.user_attrs
+    on = abs(a["speed_m_s"] - 1.3) <= 0.05
+    assert first.value == pytest.approx(1 + counted + a["fitness"] / 100 if on
+                                        else 0.5 * (1 - abs(a["speed_m_s"] - 1.3) / 1.3))
+    assert len(reach.trials) == 3 and res["search"]["trials"] == 3
+    assert "Reachability search" in r.stdout
+    again = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, env=env,
+                           timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert len(optuna.load_study(study_name=tr.STUDY,
+                                 storage=f"sqlite:///{out / 'study.db'}").trials) == 3
+    other = subprocess.run([*cmd[:-2], "--seed", "2", "--out", str(out)], capture_output=True,
+                           text=True, cwd=tmp_path, env=env, timeout=300)
+    assert other.returncode == 1 and "holds a search with other settings (seed)" in other.stderr
+    # fallen < off target < on target, then the count, then the fitness
+    values = [tr.trial_value(True, 5.0, 10.0, None, 1.3, None, 50.0),
+              tr.trial_value(False, 10.0, 10.0, 1.0, 1.3, 20, 90.0),
+              tr.trial_value(False, 10.0, 10.0, 1.3, 1.3, 12, 40.0),
+              tr.trial_value(False, 10.0, 10.0, 1.3, 1.3, 12, 90.0),
+              tr.trial_value(False, 10.0, 10.0, 1.3, 1.3, 13, 10.0)]
+    assert values == sorted(values) and len(set(values)) == 5
+
+
 @pytest.mark.parametrize("args, message", [
     (["--set", "old=aged-1.0"], "--set: unknown run 'old'; allowed: young, aged-1.0, aged-1.3"),
     (["--set", "aged-1.0"], "--set 'aged-1.0': expected RUN=PARAMS"),

@@ -117,6 +117,17 @@ def load_run(run_dir: str | Path, required: tuple[str, ...] = REQUIRED) -> Run:
                body_weight=float(weight))
 
 
+def result_run(result, summary: dict, body_mass: float, path: str | Path = "<memory>") -> Run:
+    """A recorded :class:`geyer_env.simulation.Result` as a :class:`Run`, without files: the
+    same columns ``simulate`` writes to ``timeseries.csv``; ``summary`` as ``summarize`` gives
+    it, ``body_mass`` [kg] (weight = mass x 9.81, as :func:`load_run` reads it)."""
+    if result.records.shape[0] < 2:
+        raise ConfigError(f"{path}: the run recorded {result.records.shape[0]} rows; need a "
+                          "recorded time series (record=True)")
+    return Run(path=Path(path), columns=list(result.columns), data=result.records,
+               summary=summary, body_mass=float(body_mass), body_weight=float(body_mass) * 9.81)
+
+
 # ---- events ------------------------------------------------------------------------------------
 
 def fill_short_gaps(on: np.ndarray, min_gap: int) -> np.ndarray:

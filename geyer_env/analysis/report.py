@@ -26,6 +26,7 @@ from geyer_env.analysis import reference as rf
 from geyer_env.analysis.cycles import (
     PCT,
     SKIP_STRIDES,
+    Run,
     gait_cycles,
     load_run,
     require_cycles,
@@ -46,14 +47,15 @@ SCALARS = ("speed_m_s", "cadence_steps_per_min", "stride_time_s", "stride_length
 
 
 class Analysis:
-    """Everything ``analyze`` computes for one run (no files written)."""
+    """Everything ``analyze`` computes for one run (no files written): a run directory, or a
+    :class:`Run` already in memory (``cycles.result_run``)."""
 
-    def __init__(self, run_dir: str | Path, skip_strides: int = SKIP_STRIDES):
+    def __init__(self, run_dir: str | Path | Run, skip_strides: int = SKIP_STRIDES):
         if skip_strides < 0:
             from geyer_env.errors import ConfigError
 
             raise ConfigError(f"--skip-strides must be >= 0, got {skip_strides}")
-        self.run = load_run(run_dir)
+        self.run = run_dir if isinstance(run_dir, Run) else load_run(run_dir)
         self.skip = skip_strides
         self.events = run_events(self.run)
         self.cycles = gait_cycles(self.events, skip_strides)
