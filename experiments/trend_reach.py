@@ -8,7 +8,8 @@ aged``, never what ageing predicts. It separates "the aged muscles cannot walk t
     python experiments/trend_reach.py --young runs/aged_vs_young-metabolic/young \\
         --start aged-1.3-metabolic --target-speed 1.3 --out runs/trend_reach/aged-1.3 \\
         [--condition aged ...] [--space table1] [--sampler tpe|cmaes] [--trials 800] \\
-        [--trial-duration 20] [--seed 1] [--walk 60] [--also-young RUN ...]
+        [--trial-duration 20] [--seed 1] [--walk 60] [--also-young RUN ...] [--fit-all-young]
+        [--count-cap N]
 
 Each trial walks the start set with the sampler's values (``--space``) for ``--trial-duration``
 s under the conditions, with the fitness of the metabolic studies (Umberger effort, no gait
@@ -17,13 +18,19 @@ measures) as the tie-break, and is valued
 * fell: time alive / duration - 1 (in [-1, 0));
 * walked, mean speed off the target by more than 0.05 m/s (the rule of a valid aged model):
   0.5 (1 - min(1, |v - v_target| / v_target)) (in [0, 0.5]);
-* walked on target: 1 + (trends of the 23 confirmed against ``--young``) + fitness / 100.
+* walked on target: 1 + (trends of the 23 confirmed against ``--young``) + fitness / 100;
+  with ``--fit-all-young``: 1 + (mean count against ``--young`` and every ``--also-young``
+  walk) + fitness / 100 / (number of those walks), the literature's trends being differences
+  between groups, not between two walkers,
 
-so that on-target trials always rank by their count first, then by fitness. The study is an
-Optuna SQLite file ``OUT/study.db`` (resumable). Afterwards the best on-target trial is written
-as ``OUT/best.toml``, walked ``--walk`` s (``simulate``), analysed, and compared with
-``--young`` (``compare``: the count that is reported) and with each ``--also-young`` walk (is
-the count particular to one young model?). ``OUT/summary.md`` and ``OUT/result.json`` give
+so that on-target trials always rank by their count first, then by fitness. ``--count-cap N``
+scores a count above N as N: the search then looks for the best fitness among the gaits that
+confirm at least N (the price of N trends). The study is an
+Optuna SQLite file ``OUT/study.db`` (resumable). Afterwards the ``--walk-top K`` best on-target
+trials are written as ``OUT/top-k.toml``, walked ``--walk`` s (``simulate``) into ``OUT/top-k``,
+analysed, and compared with ``--young`` (``compare``: the count that is reported); the best of
+those walks (on target, most trends) is also compared with each ``--also-young`` walk (is the
+count particular to one young model?). ``OUT/summary.md`` and ``OUT/result.json`` give
 the count, the speed, the metabolic cost of transport against the start's, and the trade-off:
 for each count reached in the trials, the best fitness and cost of transport among them.
 """
@@ -66,9 +73,10 @@ def trial_value(fell: bool, time_alive: float, duration: float, speed: float | N
     return 1.0 + confirmed + fitness / 100.0
 
 
-def make_objective(young, rows: list[dict], start, space, conditions: list[str], target: float,
-                   duration: float):
-    """The Optuna objective of the search (module docstring)."""
+def make_objective(youngs: list, rows: list[dict], start, space, conditions: list[str],
+                   target: float, duration: float, cap: float | None = None):
+    """The Optuna objective of the search (module docstring): the count against the first of
+    ``youngs`` (Analyses) is recorded, the mean count over all of them is fitted."""
     from geyer_env import conditions as cn
     from geyer_env.analysis import compare as cp
     from geyer_env.analysis.cycles import result_run
@@ -97,17 +105,21 @@ def make_objective(young, rows: list[dict], start, space, conditions: list[str],
         trial.set_user_attr("cost_of_transport", s["cost_of_transport_umberger_J_per_kg_m"])
         if not res.fell and speed is not None:
             try:
-                b = Analysis(result_run(res, s, sim.biped.body_mass), young.skip)
+                b = Analysis(result_run(res, s, sim.biped.body_mass), youngs[0].skip)
             except ConfigError:  # too few cycles to analyse
                 b = None
             if b is not None:
-                table = cp.trend_table(young, b, rows)
-                confirmed = sum(t["confirmed"] for t in table)
-                trial.set_user_attr("confirmed", confirmed)
+                tables = [cp.trend_table(y, b, rows) for y in youngs]
+                counts = [sum(t["confirmed"] for t in table) for table in tables]
+                confirmed = sum(counts) / len(counts)
+                if cap is not None:
+                    confirmed = min(confirmed, cap)
+                trial.set_user_attr("confirmed", counts[0])
+                trial.set_user_attr("confirmed_mean", confirmed)
                 trial.set_user_attr("confirmed_metrics",
-                                    [t["metric"] for t in table if t["confirmed"]])
+                                    [t["metric"] for t in tables[0] if t["confirmed"]])
         return trial_value(res.fell, res.time_alive, duration, speed, target, confirmed,
-                           res.episode_return)
+                           res.episode_return / len(youngs))
 
     return objective
 
@@ -153,8 +165,12 @@ def search(args: argparse.Namespace, out: Path) -> tuple:
     if unknown:
         raise SystemExit(f"trend_reach: --space {args.space}: only reflex parameters are "
                          f"searched here, not {', '.join(unknown)}")
-    young = Analysis(args.young, 3)
+    fitted = [args.young, *(args.also_young if args.fit_all_young else [])]
+    youngs = [Analysis(y, 3) for y in fitted]
     config = {"young": str(Path(args.young).resolve()), "start": start.name,
+              "fit": "all-young" if args.fit_all_young else "young",
+              "fitted_young": [str(Path(y).resolve()) for y in fitted[1:]],
+              "count_cap": args.count_cap,
               "start_reflex": start.reflex, "conditions": list(args.condition),
               "space": args.space, "sampler": args.sampler, "seed": args.seed,
               "target_speed_m_s": args.target_speed, "trial_duration_s": args.trial_duration}
@@ -166,6 +182,8 @@ def search(args: argparse.Namespace, out: Path) -> tuple:
     study = optuna.create_study(study_name=STUDY, storage=storage, direction="maximize",
                                 sampler=sampler, load_if_exists=True)
     stored = study.user_attrs.get("config")
+    if stored is not None:  # searches from before --fit-all-young fitted one young walk
+        stored = {"fit": "young", "fitted_young": [], "count_cap": None, **stored}
     if stored is None:
         study.set_user_attr("config", config)
         from geyer_env.summary import package_versions
@@ -179,8 +197,8 @@ def search(args: argparse.Namespace, out: Path) -> tuple:
                          f"({', '.join(diff)}); use another --out")
     done = len([t for t in study.trials if t.state.is_finished()])
     if done < args.trials:
-        study.optimize(make_objective(young, trend_rows(), start, space, args.condition,
-                                      args.target_speed, args.trial_duration),
+        study.optimize(make_objective(youngs, trend_rows(), start, space, args.condition,
+                                      args.target_speed, args.trial_duration, args.count_cap),
                        n_trials=args.trials - done, catch=(Exception,))
     return study, start
 
@@ -193,43 +211,59 @@ def compare(young: str | Path, walk: Path, figures: Path | None = None) -> dict:
     return json.loads(run(cmd, REPO))
 
 
-def walk_and_score(args: argparse.Namespace, out: Path, study, start) -> dict:
-    """Export the best on-target trial, walk it, compare it with the young walks."""
+def walk_trial(args: argparse.Namespace, out: Path, study, start, trial, tag: str) -> dict:
+    """Write ``trial``'s set as OUT/TAG.toml, walk it ``--walk`` s into OUT/TAG, score it
+    against ``--young``."""
     from geyer_env.controllers import params as pr
 
-    good = [t for t in study.trials if on_target(t, args.target_speed)]
+    values = {n: v for n, v in trial.params.items() if n in pr.REFLEX}
+    path = out / f"{tag}.toml"
+    path.write_text(start.with_values(**values).to_toml(
+        f"trend_reach.py: on-target trial {trial.number} of {len(study.trials)} "
+        f"(confirmed {trial.user_attrs['confirmed']}/23 in {args.trial_duration:g} s; "
+        f"start {start.name}, conditions {args.condition}, seed {args.seed}). A reachability "
+        f"search scored by the trends themselves: not a model of ageing."))
+    pr.load(path)
+    walk = out / tag
+    run(simulate_cmd(str(walk), str(path), args.condition, args.walk), REPO)
+    summary = read_json(walk / "summary.json")
+    res = {"trial": trial.number, "trial_confirmed": trial.user_attrs["confirmed"],
+           "params": str(path), "walk": str(walk), "fell": summary["fell"],
+           "speed_m_s": summary["mean_speed_m_s"],
+           "cost_of_transport": summary["cost_of_transport_umberger_J_per_kg_m"]}
+    res["on_target"] = (not summary["fell"]
+                        and abs(res["speed_m_s"] - args.target_speed) <= SPEED_TOL + 1e-9)
+    if not summary["fell"]:
+        run(["geyer-gait", "analyze", str(walk), "--no-figures"], REPO)
+        t = compare(args.young, walk, out / f"{tag}-compare")
+        res["confirmed"] = t["confirmed"]
+        res["metrics"] = [x["metric"] for x in t["trends"] if x["confirmed"]]
+    return res
+
+
+def walk_and_score(args: argparse.Namespace, out: Path, study, start) -> dict:
+    """Walk the ``--walk-top`` best on-target trials; the best of them (most trends confirmed
+    over the walk on target, then the trial's value) is compared with the other young walks."""
+    good = sorted((t for t in study.trials if on_target(t, args.target_speed)),
+                  key=lambda t: t.value, reverse=True)
     res: dict = {"trials": len(study.trials), "on_target_trials": len(good),
                  "trade_off": trade_off(study.trials, args.target_speed)}
     if not good:
         return res
-    best = max(good, key=lambda t: t.value)
-    values = {n: v for n, v in best.params.items() if n in pr.REFLEX}
-    params = start.with_values(**values)
-    path = out / "best.toml"
-    path.write_text(params.to_toml(
-        f"trend_reach.py: best on-target trial {best.number} of {len(study.trials)} "
-        f"(confirmed {best.user_attrs['confirmed']}/23 in {args.trial_duration:g} s; "
-        f"start {start.name}, conditions {args.condition}, seed {args.seed}). A reachability "
-        f"search scored by the trends themselves: not a model of ageing."))
-    pr.load(path)
-    walk = out / "walk"
-    run(simulate_cmd(str(walk), str(path), args.condition, args.walk), REPO)
-    summary = read_json(walk / "summary.json")
-    res.update({"best_trial": best.number, "trial_confirmed": best.user_attrs["confirmed"],
-                "params": str(path), "walk": str(walk), "fell": summary["fell"],
-                "speed_m_s": summary["mean_speed_m_s"],
-                "cost_of_transport": summary["cost_of_transport_umberger_J_per_kg_m"]})
-    if summary["fell"]:
+    walks = [walk_trial(args, out, study, start, t, f"top-{k + 1}")
+             for k, t in enumerate(good[:args.walk_top])]
+    res["walked"] = walks
+    best = max(walks, key=lambda w: (w["on_target"], w.get("confirmed", -1),
+                                     -walks.index(w)))
+    res.update({"best_trial": best["trial"], **{k: v for k, v in best.items() if k != "trial"}})
+    if best["fell"]:
         return res
-    run(["geyer-gait", "analyze", str(walk), "--no-figures"], REPO)
-    scores = []
-    for k, young in enumerate([args.young, *args.also_young]):
-        t = compare(young, walk, out / "compare" if k == 0 else None)
-        scores.append({"young": str(young), "confirmed": t["confirmed"],
-                       "metrics": [x["metric"] for x in t["trends"] if x["confirmed"]]})
-    res["confirmed"] = scores[0]["confirmed"]
-    res["metrics"] = scores[0]["metrics"]
-    res["against_also_young"] = scores[1:]
+    others = [compare(y, Path(best["walk"]))["confirmed"] for y in args.also_young]
+    res["against_also_young"] = [{"young": str(y), "confirmed": n}
+                                 for y, n in zip(args.also_young, others, strict=True)]
+    if others:
+        res["also_young_mean"] = sum(others) / len(others)
+        res["also_young_range"] = [min(others), max(others)]
     return res
 
 
@@ -244,6 +278,11 @@ def start_walk(args: argparse.Namespace, out: Path) -> dict:
     if not summary["fell"]:
         run(["geyer-gait", "analyze", str(walk), "--no-figures"], REPO)
         res["confirmed"] = compare(args.young, walk)["confirmed"]
+        others = [compare(y, walk)["confirmed"] for y in args.also_young]
+        if others:
+            res["also_young_n"] = len(others)
+            res["also_young_mean"] = sum(others) / len(others)
+            res["also_young_range"] = [min(others), max(others)]
     return res
 
 
@@ -258,17 +297,34 @@ def markdown(res: dict) -> str:
              f"`{c['start']}`, conditions {c['conditions']}, {c['target_speed_m_s']} m/s, "
              f"space {c['space']}, {c['sampler']} seed {c['seed']}, {b['trials']} trials of "
              f"{c['trial_duration_s']:g} s ({b['on_target_trials']} on target); young walk "
-             f"`{c['young']}`.", "",
+             f"`{c['young']}`"
+             + (f", fitted: the mean count over it and {len(c['fitted_young'])} other young "
+                "walks" if c.get("fit") == "all-young" else "")
+             + (f"; counts above {c['count_cap']} scored as {c['count_cap']}"
+                if c.get("count_cap") is not None else "") + ".", "",
              "| | confirmed / 23 | speed [m/s] | cost of transport [J/(kg m)] |",
              "|---|---|---|---|",
              f"| start | {_f(s.get('confirmed'), 'd')} | {_f(s['speed_m_s'], '.3f')} | "
              f"{_f(s['cost_of_transport'], '.2f')} |"]
+    if s.get("also_young_range"):
+        lo, hi = s["also_young_range"]
+        lines.append(f"| start against the {s['also_young_n']} other young walks | "
+                     f"{s['also_young_mean']:.1f} ({lo}–{hi}) | | |")
     if "best_trial" in b:
         lines.append(f"| best (trial {b['best_trial']}; {b['trial_confirmed']} in the trial) | "
                      f"{'fell' if b['fell'] else _f(b.get('confirmed'), 'd')} | "
                      f"{_f(b['speed_m_s'], '.3f')} | {_f(b['cost_of_transport'], '.2f')} |")
-        for sc in b.get("against_also_young", []):
-            lines.append(f"| best against `{sc['young']}` | {sc['confirmed']} | | |")
+        if b.get("against_also_young"):
+            lo, hi = b["also_young_range"]
+            lines.append(f"| best against the {len(b['against_also_young'])} other young "
+                         f"walks | {b['also_young_mean']:.1f} ({lo}–{hi}) | | |")
+    if len(b.get("walked", [])) > 1:
+        lines += ["", "| walked trial | confirmed in the trial | confirmed over the walk | "
+                  "speed [m/s] | cost of transport [J/(kg m)] |", "|---|---|---|---|---|"]
+        for w in b["walked"]:
+            lines.append(f"| {w['trial']} | {w['trial_confirmed']} | "
+                         f"{'fell' if w['fell'] else _f(w.get('confirmed'), 'd')} | "
+                         f"{_f(w['speed_m_s'], '.3f')} | {_f(w['cost_of_transport'], '.2f')} |")
     lines += ["", "| confirmed in the trial | trials | best fitness | lowest cost of transport |",
               "|---|---|---|---|"]
     for row in b["trade_off"]:
@@ -292,11 +348,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--walk", type=float, default=60.0, help="seconds of the final walks")
     p.add_argument("--also-young", nargs="*", default=[], metavar="RUN",
                    help="other young walks to score the best against")
+    p.add_argument("--fit-all-young", action="store_true",
+                   help="fit the mean count against --young and every --also-young walk")
+    p.add_argument("--walk-top", type=int, default=1, metavar="K",
+                   help="walk the K best on-target trials --walk s (default 1)")
+    p.add_argument("--count-cap", type=int, default=None, metavar="N",
+                   help="score counts above N as N (then the fitness decides)")
     p.add_argument("--out", required=True)
     args = p.parse_args(argv)
     args.condition = args.condition or ["aged"]
-    if args.trials < 1 or args.trial_duration <= 0 or args.walk <= 0:
-        p.error("--trials, --trial-duration and --walk must be positive")
+    if args.trials < 1 or args.trial_duration <= 0 or args.walk <= 0 or args.walk_top < 1:
+        p.error("--trials, --trial-duration, --walk and --walk-top must be positive")
+    if args.count_cap is not None and not (0 <= args.count_cap <= 23):
+        p.error(f"--count-cap {args.count_cap} is outside [0, 23]")
     if not (0.2 <= args.target_speed <= 3.0):
         p.error(f"--target-speed {args.target_speed} is outside [0.2, 3.0] m/s")
     out = Path(args.out)

@@ -164,6 +164,9 @@ def test_trend_reach_scores_each_trial_by_the_trends_of_its_walk(short_study,
     assert first.value == pytest.approx(1 + counted + a["fitness"] / 100 if on
                                         else 0.5 * (1 - abs(a["speed_m_s"] - 1.3) / 1.3))
     assert len(reach.trials) == 3 and res["search"]["trials"] == 3
+    if on:  # at least the start is on target: the best on-target trial was walked and scored
+        top = res["search"]["walked"][0]
+        assert (out / "top-1.toml").is_file() and len(top["metrics"]) == top["confirmed"]
     assert "Reachability search" in r.stdout
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, env=env,
                            timeout=300)
