@@ -211,6 +211,13 @@ def compare(young: str | Path, walk: Path, figures: Path | None = None) -> dict:
     return json.loads(run(cmd, REPO))
 
 
+def walk_cmd(args: argparse.Namespace, walk: Path, params: str) -> list[str]:
+    """``simulate`` of ``params`` for ``--walk`` s, its summary's fitness the trials' (Umberger
+    effort at the target speed, over the walk)."""
+    return simulate_cmd(str(walk), params, args.condition, args.walk) + [
+        "--effort", "umberger", "--target-speed", f"{args.target_speed:g}"]
+
+
 def walk_trial(args: argparse.Namespace, out: Path, study, start, trial, tag: str) -> dict:
     """Write ``trial``'s set as OUT/TAG.toml, walk it ``--walk`` s into OUT/TAG, score it
     against ``--young``."""
@@ -225,11 +232,11 @@ def walk_trial(args: argparse.Namespace, out: Path, study, start, trial, tag: st
         f"search scored by the trends themselves: not a model of ageing."))
     pr.load(path)
     walk = out / tag
-    run(simulate_cmd(str(walk), str(path), args.condition, args.walk), REPO)
+    run(walk_cmd(args, walk, str(path)), REPO)
     summary = read_json(walk / "summary.json")
     res = {"trial": trial.number, "trial_confirmed": trial.user_attrs["confirmed"],
            "params": str(path), "walk": str(walk), "fell": summary["fell"],
-           "speed_m_s": summary["mean_speed_m_s"],
+           "fitness": summary["fitness"], "speed_m_s": summary["mean_speed_m_s"],
            "cost_of_transport": summary["cost_of_transport_umberger_J_per_kg_m"]}
     res["on_target"] = (not summary["fell"]
                         and abs(res["speed_m_s"] - args.target_speed) <= SPEED_TOL + 1e-9)
@@ -270,10 +277,13 @@ def walk_and_score(args: argparse.Namespace, out: Path, study, start) -> dict:
 def start_walk(args: argparse.Namespace, out: Path) -> dict:
     """The start set walked and scored the same way (the effort-optimal aged model)."""
     walk = out / "start-walk"
-    if not (walk / "summary.json").is_file():
-        run(simulate_cmd(str(walk), args.start, args.condition, args.walk), REPO)
+    done = walk / "summary.json"
+    if not (done.is_file() and read_json(done).get("effort") == "umberger"
+            and read_json(done).get("duration_requested_s") == args.walk):
+        run(walk_cmd(args, walk, args.start), REPO)
     summary = read_json(walk / "summary.json")
-    res = {"walk": str(walk), "fell": summary["fell"], "speed_m_s": summary["mean_speed_m_s"],
+    res = {"walk": str(walk), "fell": summary["fell"], "fitness": summary["fitness"],
+           "speed_m_s": summary["mean_speed_m_s"],
            "cost_of_transport": summary["cost_of_transport_umberger_J_per_kg_m"]}
     if not summary["fell"]:
         run(["geyer-gait", "analyze", str(walk), "--no-figures"], REPO)
@@ -302,29 +312,32 @@ def markdown(res: dict) -> str:
                 "walks" if c.get("fit") == "all-young" else "")
              + (f"; counts above {c['count_cap']} scored as {c['count_cap']}"
                 if c.get("count_cap") is not None else "") + ".", "",
-             "| | confirmed / 23 | speed [m/s] | cost of transport [J/(kg m)] |",
-             "|---|---|---|---|",
+             "| | confirmed / 23 | speed [m/s] | cost of transport [J/(kg m)] | fitness |",
+             "|---|---|---|---|---|",
              f"| start | {_f(s.get('confirmed'), 'd')} | {_f(s['speed_m_s'], '.3f')} | "
-             f"{_f(s['cost_of_transport'], '.2f')} |"]
+             f"{_f(s['cost_of_transport'], '.2f')} | {_f(s.get('fitness'), '.2f')} |"]
     if s.get("also_young_range"):
         lo, hi = s["also_young_range"]
         lines.append(f"| start against the {s['also_young_n']} other young walks | "
-                     f"{s['also_young_mean']:.1f} ({lo}–{hi}) | | |")
+                     f"{s['also_young_mean']:.1f} ({lo}–{hi}) | | | |")
     if "best_trial" in b:
         lines.append(f"| best (trial {b['best_trial']}; {b['trial_confirmed']} in the trial) | "
                      f"{'fell' if b['fell'] else _f(b.get('confirmed'), 'd')} | "
-                     f"{_f(b['speed_m_s'], '.3f')} | {_f(b['cost_of_transport'], '.2f')} |")
+                     f"{_f(b['speed_m_s'], '.3f')} | {_f(b['cost_of_transport'], '.2f')} | "
+                     f"{_f(b.get('fitness'), '.2f')} |")
         if b.get("against_also_young"):
             lo, hi = b["also_young_range"]
             lines.append(f"| best against the {len(b['against_also_young'])} other young "
-                         f"walks | {b['also_young_mean']:.1f} ({lo}–{hi}) | | |")
+                         f"walks | {b['also_young_mean']:.1f} ({lo}–{hi}) | | | |")
     if len(b.get("walked", [])) > 1:
         lines += ["", "| walked trial | confirmed in the trial | confirmed over the walk | "
-                  "speed [m/s] | cost of transport [J/(kg m)] |", "|---|---|---|---|---|"]
+                  "speed [m/s] | cost of transport [J/(kg m)] | fitness |",
+                  "|---|---|---|---|---|---|"]
         for w in b["walked"]:
             lines.append(f"| {w['trial']} | {w['trial_confirmed']} | "
                          f"{'fell' if w['fell'] else _f(w.get('confirmed'), 'd')} | "
-                         f"{_f(w['speed_m_s'], '.3f')} | {_f(w['cost_of_transport'], '.2f')} |")
+                         f"{_f(w['speed_m_s'], '.3f')} | {_f(w['cost_of_transport'], '.2f')} | "
+                         f"{_f(w.get('fitness'), '.2f')} |")
     lines += ["", "| confirmed in the trial | trials | best fitness | lowest cost of transport |",
               "|---|---|---|---|"]
     for row in b["trade_off"]:

@@ -159,6 +159,8 @@ def test_trend_reach_scores_each_trial_by_the_trends_of_its_walk(short_study,
     assert all(first.params[n] == start.reflex[n] for n in first.params)
     counted = json.loads((study / "study.json").read_text())["confirmed"]["aged-1.3"]
     assert first.user_attrs["confirmed"] == counted == res["start"]["confirmed"]
+    # the start's walk (simulate, same 10 s, Umberger effort at 1.3 m/s) is the trial's episode
+    assert res["start"]["fitness"] == pytest.approx(first.user_attrs["fitness"], abs=1e-9)
     a = first.user_attrs
     on = abs(a["speed_m_s"] - 1.3) <= 0.05
     assert first.value == pytest.approx(1 + counted + a["fitness"] / 100 if on
