@@ -187,6 +187,39 @@ def test_trend_reach_scores_each_trial_by_the_trends_of_its_walk(short_study,
     assert values == sorted(values) and len(set(values)) == 5
 
 
+def test_the_shipped_reach_set_confirms_its_documented_count(tmp_path: Path) -> None:
+    """``experiments/params/aged-1.3-reach17.toml`` (trend_reach.md): walked 60 s under
+    --condition aged it keeps 1.3 m/s and confirms 17 of the 23 trends against
+    young-1.3-metabolic, with shorter, more frequent steps than the young model."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+
+    def walk(name: str, params: str, *cond: str) -> dict:
+        cmd = [sys.executable, "-m", "geyer_env.cli", "simulate", "--params", params,
+               "--duration", "60", "--record-hz", "500", "--out", str(tmp_path / name),
+               "--quiet"]
+        for c in cond:
+            cmd += ["--condition", c]
+        r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return json.loads((tmp_path / name / "summary.json").read_text())
+
+    young = walk("young", "young-1.3-metabolic")
+    aged = walk("aged", str(EXP / "params" / "aged-1.3-reach17.toml"), "aged")
+    assert not aged["fell"] and abs(aged["mean_speed_m_s"] - 1.3) <= 0.05
+    assert aged["step_length_m"] < young["step_length_m"]
+    assert aged["cadence_steps_per_min"] > young["cadence_steps_per_min"]
+    for name in ("young", "aged"):
+        r = subprocess.run([sys.executable, "-m", "geyer_env.analysis.cli", "analyze",
+                            str(tmp_path / name), "--no-figures"], capture_output=True,
+                           text=True, env=env, timeout=300)
+        assert r.returncode == 0, r.stderr
+    r = subprocess.run([sys.executable, "-m", "geyer_env.analysis.cli", "compare",
+                        str(tmp_path / "young"), str(tmp_path / "aged"), "--json",
+                        "--no-figures"], capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["confirmed"] == 17
+
+
 @pytest.mark.parametrize("args, message", [
     (["--set", "old=aged-1.0"], "--set: unknown run 'old'; allowed: young, aged-1.0, aged-1.3"),
     (["--set", "aged-1.0"], "--set 'aged-1.0': expected RUN=PARAMS"),
