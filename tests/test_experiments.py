@@ -549,8 +549,19 @@ def test_the_experiments_data_files_load_as_declared() -> None:
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
                 "young-1.3-lead.toml": {"lead_leg_hip_drive"},
                 "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
-    files = sorted((REPO / "experiments" / "params").glob("*.toml"))
+    files = sorted((REPO / "experiments" / "params").glob("young-*.toml"))
     assert {f.name for f in files} == set(declared)
+    reach = sorted((REPO / "experiments" / "params").glob("aged-*-reach*.toml"))
+    assert len(reach) + len(files) == len(list((REPO / "experiments" / "params").glob("*")))
+    table1 = sp.load("table1").ranges
+    for f in reach:  # trend_reach.md: the metabolic aged set with Table I values, labelled
+        speed = f.name.split("-")[1]
+        start = pr.load(f"aged-{speed}-metabolic")
+        p = pr.load(f)
+        assert "NOT a model of ageing" in f.read_text().splitlines()[0]
+        assert p.options == start.options
+        assert {k for k in p.reflex if p.reflex[k] != start.reflex[k]} <= set(table1)
+        assert all(table1[k].contains(p.reflex[k]) for k in table1)
     for f in files:
         p = pr.load(f)
         changed = {k for k in young.reflex if p.reflex[k] != young.reflex[k]}
