@@ -62,9 +62,9 @@ def trend_rows() -> list[dict]:
 
 
 def trial_value(fell: bool, time_alive: float, duration: float, speed: float | None,
-                target: float, confirmed: int | None, fitness: float) -> float:
+                target: float, confirmed: float | None, fitness: float) -> float:
     """The trial's value (module docstring): fallen < off target < on target, then count,
-    then fitness."""
+    then fitness. ``confirmed``: the (capped, possibly mean) count; ``fitness`` in [0, 100)."""
     if fell:
         return time_alive / duration - 1.0
     if speed is None or abs(speed - target) > SPEED_TOL + 1e-9 or confirmed is None:
@@ -111,11 +111,10 @@ def make_objective(youngs: list, rows: list[dict], start, space, conditions: lis
             if b is not None:
                 tables = [cp.trend_table(y, b, rows) for y in youngs]
                 counts = [sum(t["confirmed"] for t in table) for table in tables]
-                confirmed = sum(counts) / len(counts)
-                if cap is not None:
-                    confirmed = min(confirmed, cap)
+                mean = sum(counts) / len(counts)
+                confirmed = mean if cap is None else min(mean, cap)
                 trial.set_user_attr("confirmed", counts[0])
-                trial.set_user_attr("confirmed_mean", confirmed)
+                trial.set_user_attr("confirmed_mean", mean)
                 trial.set_user_attr("confirmed_metrics",
                                     [t["metric"] for t in tables[0] if t["confirmed"]])
         return trial_value(res.fell, res.time_alive, duration, speed, target, confirmed,
@@ -376,9 +375,14 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--count-cap {args.count_cap} is outside [0, 23]")
     if not (0.2 <= args.target_speed <= 3.0):
         p.error(f"--target-speed {args.target_speed} is outside [0.2, 3.0] m/s")
+    from geyer_env.errors import ConfigError
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    study, start = search(args, out)
+    try:
+        study, start = search(args, out)
+    except ConfigError as e:  # a bad --young, --start, --space or --condition: one line
+        raise SystemExit(f"trend_reach: {e}") from None
     res = {"config": study.user_attrs["config"], "versions": study.user_attrs.get("versions"),
            "start": start_walk(args, out), "search": walk_and_score(args, out, study, start)}
     (out / "result.json").write_text(json.dumps(res, indent=2) + "\n")

@@ -178,6 +178,11 @@ def test_trend_reach_scores_each_trial_by_the_trends_of_its_walk(short_study,
     other = subprocess.run([*cmd[:-2], "--seed", "2", "--out", str(out)], capture_output=True,
                            text=True, cwd=tmp_path, env=env, timeout=300)
     assert other.returncode == 1 and "holds a search with other settings (seed)" in other.stderr
+    bad = subprocess.run([*cmd[:3], str(tmp_path / "missing"), *cmd[4:-1], str(tmp_path / "b")],
+                         capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    assert bad.returncode == 1 and bad.stderr.strip().splitlines() == [
+        f"trend_reach: run directory {tmp_path / 'missing'} does not exist"]
+    assert not (tmp_path / "b" / "study.db").exists()
     # fallen < off target < on target, then the count, then the fitness
     values = [tr.trial_value(True, 5.0, 10.0, None, 1.3, None, 50.0),
               tr.trial_value(False, 10.0, 10.0, 1.0, 1.3, 20, 90.0),
