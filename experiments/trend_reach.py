@@ -61,13 +61,18 @@ def trend_rows() -> list[dict]:
     return rf.load_trends(root / TRENDS)
 
 
+def within_target(speed: float | None, target: float) -> bool:
+    """A walk's mean speed within SPEED_TOL of ``target`` (inclusive): a valid aged gait."""
+    return speed is not None and abs(speed - target) <= SPEED_TOL + 1e-9
+
+
 def trial_value(fell: bool, time_alive: float, duration: float, speed: float | None,
                 target: float, confirmed: float | None, fitness: float) -> float:
     """The trial's value (module docstring): fallen < off target < on target, then count,
     then fitness. ``confirmed``: the (capped, possibly mean) count; ``fitness`` in [0, 100)."""
     if fell:
         return time_alive / duration - 1.0
-    if speed is None or abs(speed - target) > SPEED_TOL + 1e-9 or confirmed is None:
+    if not within_target(speed, target) or confirmed is None:
         err = 1.0 if speed is None else min(1.0, abs(speed - target) / target)
         return 0.5 * (1.0 - err)
     return 1.0 + confirmed + fitness / 100.0
@@ -126,8 +131,7 @@ def make_objective(youngs: list, rows: list[dict], start, space, conditions: lis
 def on_target(trial, target: float) -> bool:
     a = trial.user_attrs
     return (trial.value is not None and not a.get("fell") and a.get("confirmed") is not None
-            and a.get("speed_m_s") is not None
-            and abs(a["speed_m_s"] - target) <= SPEED_TOL + 1e-9)
+            and within_target(a.get("speed_m_s"), target))
 
 
 def trade_off(trials: list, target: float) -> list[dict]:
@@ -190,8 +194,8 @@ def search(args: argparse.Namespace, out: Path) -> tuple:
         study.set_user_attr("versions", package_versions())
         study.enqueue_trial({n: min(max(start.reflex[n], d.low), d.high)
                              for n, d in dists.items()})
-    elif stored != json.loads(json.dumps(config)):
-        diff = [k for k in config if stored.get(k) != json.loads(json.dumps(config[k]))]
+    elif stored != (as_stored := json.loads(json.dumps(config))):
+        diff = [k for k in as_stored if stored.get(k) != as_stored[k]]
         raise SystemExit(f"trend_reach: {out / 'study.db'} holds a search with other settings "
                          f"({', '.join(diff)}); use another --out")
     done = len([t for t in study.trials if t.state.is_finished()])
@@ -217,6 +221,27 @@ def walk_cmd(args: argparse.Namespace, walk: Path, params: str) -> list[str]:
         "--effort", "umberger", "--target-speed", f"{args.target_speed:g}"]
 
 
+def walk_record(walk: Path, target: float) -> dict:
+    """What a walk's ``summary.json`` says of it (fitness: the trials' criterion)."""
+    summary = read_json(walk / "summary.json")
+    return {"walk": str(walk), "fell": summary["fell"], "fitness": summary["fitness"],
+            "speed_m_s": summary["mean_speed_m_s"],
+            "cost_of_transport": summary["cost_of_transport_umberger_J_per_kg_m"],
+            "on_target": not summary["fell"] and within_target(summary["mean_speed_m_s"],
+                                                               target)}
+
+
+def against_others(walk: Path, also_young: list[str]) -> dict:
+    """The walk's count against each ``--also-young`` walk, their number, mean and range."""
+    others = [compare(y, walk)["confirmed"] for y in also_young]
+    if not others:
+        return {}
+    return {"against_also_young": [{"young": str(y), "confirmed": n}
+                                   for y, n in zip(also_young, others, strict=True)],
+            "also_young_n": len(others), "also_young_mean": sum(others) / len(others),
+            "also_young_range": [min(others), max(others)]}
+
+
 def walk_trial(args: argparse.Namespace, out: Path, study, start, trial, tag: str) -> dict:
     """Write ``trial``'s set as OUT/TAG.toml, walk it ``--walk`` s into OUT/TAG, score it
     against ``--young``."""
@@ -232,14 +257,9 @@ def walk_trial(args: argparse.Namespace, out: Path, study, start, trial, tag: st
     pr.load(path)
     walk = out / tag
     run(walk_cmd(args, walk, str(path)), REPO)
-    summary = read_json(walk / "summary.json")
     res = {"trial": trial.number, "trial_confirmed": trial.user_attrs["confirmed"],
-           "params": str(path), "walk": str(walk), "fell": summary["fell"],
-           "fitness": summary["fitness"], "speed_m_s": summary["mean_speed_m_s"],
-           "cost_of_transport": summary["cost_of_transport_umberger_J_per_kg_m"]}
-    res["on_target"] = (not summary["fell"]
-                        and abs(res["speed_m_s"] - args.target_speed) <= SPEED_TOL + 1e-9)
-    if not summary["fell"]:
+           "params": str(path), **walk_record(walk, args.target_speed)}
+    if not res["fell"]:
         run(["geyer-gait", "analyze", str(walk), "--no-figures"], REPO)
         t = compare(args.young, walk, out / f"{tag}-compare")
         res["confirmed"] = t["confirmed"]
@@ -259,39 +279,25 @@ def walk_and_score(args: argparse.Namespace, out: Path, study, start) -> dict:
     walks = [walk_trial(args, out, study, start, t, f"top-{k + 1}")
              for k, t in enumerate(good[:args.walk_top])]
     res["walked"] = walks
-    best = max(walks, key=lambda w: (w["on_target"], w.get("confirmed", -1),
-                                     -walks.index(w)))
+    _, best = max(enumerate(walks), key=lambda kw: (kw[1]["on_target"],
+                                                     kw[1].get("confirmed", -1), -kw[0]))
     res.update({"best_trial": best["trial"], **{k: v for k, v in best.items() if k != "trial"}})
-    if best["fell"]:
-        return res
-    others = [compare(y, Path(best["walk"]))["confirmed"] for y in args.also_young]
-    res["against_also_young"] = [{"young": str(y), "confirmed": n}
-                                 for y, n in zip(args.also_young, others, strict=True)]
-    if others:
-        res["also_young_mean"] = sum(others) / len(others)
-        res["also_young_range"] = [min(others), max(others)]
+    if not best["fell"]:
+        res.update(against_others(Path(best["walk"]), args.also_young))
     return res
 
 
 def start_walk(args: argparse.Namespace, out: Path) -> dict:
     """The start set walked and scored the same way (the effort-optimal aged model)."""
     walk = out / "start-walk"
-    done = walk / "summary.json"
-    if not (done.is_file() and read_json(done).get("effort") == "umberger"
-            and read_json(done).get("duration_requested_s") == args.walk):
+    done = read_json(walk / "summary.json") if (walk / "summary.json").is_file() else {}
+    if not (done.get("effort") == "umberger" and done.get("duration_requested_s") == args.walk):
         run(walk_cmd(args, walk, args.start), REPO)
-    summary = read_json(walk / "summary.json")
-    res = {"walk": str(walk), "fell": summary["fell"], "fitness": summary["fitness"],
-           "speed_m_s": summary["mean_speed_m_s"],
-           "cost_of_transport": summary["cost_of_transport_umberger_J_per_kg_m"]}
-    if not summary["fell"]:
+    res = walk_record(walk, args.target_speed)
+    if not res["fell"]:
         run(["geyer-gait", "analyze", str(walk), "--no-figures"], REPO)
         res["confirmed"] = compare(args.young, walk)["confirmed"]
-        others = [compare(y, walk)["confirmed"] for y in args.also_young]
-        if others:
-            res["also_young_n"] = len(others)
-            res["also_young_mean"] = sum(others) / len(others)
-            res["also_young_range"] = [min(others), max(others)]
+        res.update(against_others(walk, args.also_young))
     return res
 
 
@@ -326,7 +332,7 @@ def markdown(res: dict) -> str:
                      f"{_f(b.get('fitness'), '.2f')} |")
         if b.get("against_also_young"):
             lo, hi = b["also_young_range"]
-            lines.append(f"| best against the {len(b['against_also_young'])} other young "
+            lines.append(f"| best against the {b['also_young_n']} other young "
                          f"walks | {b['also_young_mean']:.1f} ({lo}–{hi}) | | | |")
     if len(b.get("walked", [])) > 1:
         lines += ["", "| walked trial | confirmed in the trial | confirmed over the walk | "
