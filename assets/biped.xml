@@ -9,11 +9,19 @@
 
   Muscles, reflexes and the soft joint limits are not MuJoCo elements: they are computed per step
   by geyer_env and applied as generalized forces (qfrc_applied). Only the heel and ball spheres
-  touch the floor; no other pair of geoms collides (both legs share one plane).
+  touch the floor, through explicit <pair>s; no other pair of geoms collides (both legs share
+  one plane).
 -->
 <mujoco model="geyer2010_biped">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="0.0005" integrator="Euler" gravity="0 0 -9.81" cone="elliptic"/>
+  <option timestep="0.0005" integrator="Euler" gravity="0 0 -9.81" cone="elliptic">
+    <!-- Pipeline stages this model has nothing for (geyer_env/pipeline.py checks at load time
+         that no element they would ignore has been added): island discovery (one island),
+         midphase (contacts come from explicit pairs), equality, friction loss, joint limits
+         (the soft limits are generalized forces), springs, dampers, actuators. -->
+    <flag island="disable" midphase="disable" equality="disable" frictionloss="disable"
+          limit="disable" spring="disable" damper="disable" actuation="disable"/>
+  </option>
   <size nuserdata="0"/>
 
   <visual>
@@ -25,13 +33,19 @@
     <joint type="hinge" axis="0 1 0" armature="0" damping="0" limited="false"/>
     <geom contype="0" conaffinity="0" group="1" rgba="0.75 0.6 0.5 1"/>
     <default class="contact">
-      <!-- condim 3: normal force plus friction in the plane; friction = Geyer's mu_stick 0.9.
-           solref (time constant 0.04 s, damping ratio 1) calibrated to GH10's static deflection:
-           with a flat foot in single support while walking the points sink 5.8 mm on average
-           (GH10: 5.0 mm); see README "Contact" and tests/test_walking.py. -->
-      <geom type="sphere" size="0.005" contype="2" conaffinity="1" condim="3" group="2"
-            friction="0.9 0.005 0.0001" solref="0.04 1" solimp="0.9 0.95 0.001 0.5 2"
-            rgba="0.2 0.2 0.2 1"/>
+      <!-- The heel and ball spheres. They collide only through the explicit <pair>s below
+           (every geom has contype = conaffinity = 0), so MuJoCo's broad- and midphase find
+           nothing to do and a geom's own solref/friction can never be mixed into the contact. -->
+      <geom type="sphere" size="0.005" group="2" rgba="0.2 0.2 0.2 1"/>
+    </default>
+    <default class="foot_floor">
+      <!-- The contact in effect, written once. condim 3: normal force plus friction in the
+           plane; friction 0.9 = Geyer's mu_stick. solref (time constant 0.03 s, damping ratio
+           1) calibrated to GH10's static deflection; see README "Model" (Contact) and
+           tests/test_physics.py. Until 2026-12 the spheres declared solref 0.04, which MuJoCo
+           mixed with the floor's default 0.02 into the 0.03 that was simulated all along. -->
+      <pair condim="3" friction="0.9 0.9 0.005 0.0001 0.0001" solref="0.03 1"
+            solimp="0.9 0.95 0.001 0.5 2"/>
     </default>
     <default class="sensor_site">
       <site type="sphere" size="0.012" group="4" rgba="1 0 0 0.3"/>
@@ -48,8 +62,7 @@
 
   <worldbody>
     <light pos="0 -3 4" dir="0 1 -1" directional="true" castshadow="false"/>
-    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2"
-          condim="3" friction="0.9 0.005 0.0001" group="0"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="grid" group="0"/>
 
     <!-- HAT: frame origin at the hip joint centre; COM 0.35 m above it. -->
     <body name="hat" pos="0 0 0">
@@ -101,6 +114,13 @@
       </body>
     </body>
   </worldbody>
+
+  <contact>
+    <pair class="foot_floor" geom1="floor" geom2="heel_r"/>
+    <pair class="foot_floor" geom1="floor" geom2="ball_r"/>
+    <pair class="foot_floor" geom1="floor" geom2="heel_l"/>
+    <pair class="foot_floor" geom1="floor" geom2="ball_l"/>
+  </contact>
 
   <sensor>
     <!-- Net contact force of the floor on each heel/ball sphere, world frame (N): x forward, z up. -->

@@ -30,18 +30,17 @@ ALTERNATIVES: list[tuple[str, object]] = [
     ("joint_limit_damping_cap", False),
     ("initial_trunk_pitch_deg", 6.0),
 ]
-#: Contact time constants [s] of MuJoCo's solref (damping ratio 1); 0.04 is shipped.
-CONTACT_TIME_CONSTANTS = [0.02, 0.03, 0.04, 0.05]
+#: Contact time constants [s] of the foot-floor pairs' solref (damping ratio 1); 0.03 ships.
+#: (Before 2026-12 this set the spheres' geom solref, which MuJoCo mixed with the floor's 0.02:
+#: the rows labelled 0.02/0.03/0.04/0.05 then simulated 0.02/0.025/0.03/0.035.)
+CONTACT_TIME_CONSTANTS = [0.02, 0.025, 0.03, 0.035, 0.04]
 
 
 def run(params: pr.ReflexParams, duration: float, solref: tuple[float, float] | None = None,
         label: str = "") -> dict:
     sim = Simulation(params)
     if solref is not None:
-        m = sim.model
-        for g in range(m.ngeom):
-            if m.geom_contype[g] == 2:  # the heel and ball spheres
-                m.geom_solref[g] = solref
+        sim.model.pair_solref[:] = solref  # the four foot-floor pairs
     res = sim.run(duration, record=True, record_every=20)
     s = summarize(res, sim.biped.body_weight)
     keep = ("fell", "fall_reason", "time_alive_s", "mean_speed_m_s", "cadence_steps_per_min",

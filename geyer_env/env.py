@@ -40,6 +40,7 @@ from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import HEAD_HEIGHT, Task
 from geyer_env.model import diverged
+from geyer_env.pipeline import TIMER_CELL, no_stage_timers
 from geyer_env.simulation import Simulation
 
 
@@ -104,7 +105,7 @@ class WalkerEnv(gym.Env):
 
     def _sense(self) -> None:
         s, d, b = self.sim, self.sim.data, self.sim.biped
-        mujoco.mj_step1(s.model, d)
+        kn.mj_untimed(kn.MJ_STEP1, s.model._address, d._address, TIMER_CELL)
         kn.sense(d.qpos, d.qvel, d.qacc, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
                  d.subtree_com, s.model.body_mass, b.index, s.mus, s.geometry, s.l_mtu_ref,
                  s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment, self._lm, s.cp,
@@ -125,7 +126,8 @@ class WalkerEnv(gym.Env):
             s = self.sim
             s.seed = seed
             s.kcond = s.conditions.kernel(s.dt, seed)
-        self.sim.reset()
+        with no_stage_timers():
+            self.sim.reset()
         self._steps = 0
         self._sense()
         self._needs_reset = False
@@ -153,7 +155,7 @@ class WalkerEnv(gym.Env):
         reward = float(s.aux[kn.A_REWARD])
         terms = (s.aux[kn.A_R_ALIVE], s.aux[kn.A_R_SPEED], s.aux[kn.A_R_EFFORT],
                  s.aux[kn.A_R_GAIT])
-        mujoco.mj_step2(s.model, d)
+        kn.mj_untimed(kn.MJ_STEP2, s.model._address, d._address, TIMER_CELL)
         self._steps += 1
         self._sense()
         if diverged(d):  # MuJoCo reset the state after NaN/huge values

@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 
-import mujoco
 import numba.experimental.function_type  # noqa: F401  (registers WrapperAddressProtocol typing)
 import numpy as np
 from numba import njit, types
@@ -59,6 +57,7 @@ from geyer_env.metabolics import (
 )
 from geyer_env.model import I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
 from geyer_env.muscles import P_FMAX, P_LOPT, P_TAU_ACT, P_TAU_DEACT, ce_velocity, mtu_geometry
+from geyer_env.pipeline import LIBMUJOCO
 
 # ---- auxiliary output vector -------------------------------------------------------------------
 A_STIM = 0        # 14 stimulation S
@@ -478,8 +477,7 @@ def check_cutoffs(obs, qpos, aux, t, kp, kstate, idx) -> int:
 
 
 # ---- MuJoCo C functions called from compiled code -----------------------------------------------
-_LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__),
-                                f"libmujoco.so.{mujoco.__version__}"))
+_LIB = LIBMUJOCO
 
 
 class _MjFunction(types.WrapperAddressProtocol):
@@ -501,6 +499,17 @@ class _MjFunction(types.WrapperAddressProtocol):
 
 MJ_STEP1 = _MjFunction("mj_step1")
 MJ_STEP2 = _MjFunction("mj_step2")
+MJ_STEP = _MjFunction("mj_step")
+
+
+@njit(cache=True)
+def mj_untimed(fn, m_ptr, d_ptr, timer) -> None:
+    """Call MuJoCo's ``fn(m, d)`` with its stage timers off: ``timer`` is
+    ``pipeline.TIMER_CELL``, cleared for the call and restored after (the GIL is held)."""
+    saved = timer[0]
+    timer[0] = 0
+    fn(m_ptr, d_ptr)
+    timer[0] = saved
 
 
 @njit(cache=True)

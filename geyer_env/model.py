@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from geyer_env import paths
+from geyer_env.pipeline import check_model
 
 LEG_JOINTS = ("ankle", "knee", "hip")
 #: Sign s_j with phi = offset_j + s_j * q and qfrc = s_j * tau, for ankle, knee, hip.
@@ -55,9 +56,17 @@ class Biped:
         return float(self.model.opt.timestep)
 
 
-def load_biped(timestep: float | None = None) -> Biped:
-    """Load ``assets/biped.xml``; optionally override its time step [s]."""
-    m = mujoco.MjModel.from_xml_path(str(paths.model_path()))
+def load_biped(timestep: float | None = None, xml: str | None = None) -> Biped:
+    """Load ``assets/biped.xml`` (or the MJCF text ``xml``); optionally override its time step.
+
+    The model is refused (ConfigError) if one of the pipeline stages it disables would drop an
+    element it declares (geyer_env.pipeline.check_model).
+    """
+    if xml is None:
+        m = mujoco.MjModel.from_xml_path(str(paths.model_path()))
+    else:
+        m = mujoco.MjModel.from_xml_string(xml)
+    check_model(m, "the biped's MJCF" if xml is not None else str(paths.model_path()))
     if timestep is not None:
         m.opt.timestep = float(timestep)
     idx = np.zeros(N_INDEX, dtype=np.int64)

@@ -34,6 +34,7 @@ from geyer_env.muscles import (
     default_muscle_params,
     mtu_geometry,
 )
+from geyer_env.pipeline import no_stage_timers
 
 
 @dataclass
@@ -100,10 +101,8 @@ class Simulation:
                                   f"its explicit law needs <= {GEYER_MAX_DT} s")
         self.biped = load_biped(timestep)
         self.model = self.biped.model
-        if contact == "geyer":  # the spheres stop colliding; the kernel computes the contact
-            spheres = self.model.geom_contype == 2
-            self.model.geom_contype[spheres] = 0
-            self.model.geom_conaffinity[spheres] = 0
+        if contact == "geyer":  # MuJoCo's contact off (collision skipped); the kernel's law on
+            self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.cp = contact_vector(contact, self.biped.body_weight)
         self.g = -float(self.model.opt.gravity[2])  # |g| of the flat model [m/s^2]
         gravity = self.conditions.gravity(self.g)
@@ -173,7 +172,8 @@ class Simulation:
             raise ConfigError(f"duration = {duration} s must be a positive number of seconds")
         if record_every < 1:
             raise ConfigError(f"record_every = {record_every} must be >= 1")
-        self.reset()
+        with no_stage_timers():
+            self.reset()
         b, m, d = self.biped, self.model, self.data
         n_total = int(round(duration / self.dt))
         n_rec = (n_total + record_every - 1) // record_every if record else 0
@@ -188,32 +188,33 @@ class Simulation:
         code = 0
         done = 0
         limit_cap = bool(self.params.options["joint_limit_damping_cap"])
-        while done < n_total and code == 0:
-            n = min(chunk, n_total - done)
-            rec_view = rec[done // record_every:] if record else rec
-            grf_view = load_full[done:] if record else load_full
-            steps, code, ret = kn.run_steps(
-                kn.MJ_STEP1, kn.MJ_STEP2, m._address, d._address, n, done, self.dt,
-                d.qpos, d.qvel, d.qacc, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
-                d.subtree_com, m.body_mass, d.qfrc_applied, b.index,
-                self.mus, self.geometry, self.l_mtu_ref, self.mstate, b.body_weight,
-                b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
-                self.gait, b.joint_inertia, self.limits, limit_cap, self.task_vector(),
-                self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
-                self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met,
-                self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf)
-            done += steps
-            total = ret
-            if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
-                code = kn.FALL_REASONS.index("non_finite_state")
-            if code == 0 and done % per_second == 0:
-                trace.append(total)
-                sec = len(trace) - 1
-                if (best_trace is not None and self.cutoffs.enabled and sec < len(best_trace)
-                        and total < best_trace[sec] - self.cutoffs.behind_best_margin):
-                    code = kn.FALL_REASONS.index("cutoff_behind_best")
-            if progress is not None:
-                progress(done * self.dt)
+        with no_stage_timers():  # geyer_env.pipeline: no clock reads per stage
+            while done < n_total and code == 0:
+                n = min(chunk, n_total - done)
+                rec_view = rec[done // record_every:] if record else rec
+                grf_view = load_full[done:] if record else load_full
+                steps, code, ret = kn.run_steps(
+                    kn.MJ_STEP1, kn.MJ_STEP2, m._address, d._address, n, done, self.dt,
+                    d.qpos, d.qvel, d.qacc, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
+                    d.subtree_com, m.body_mass, d.qfrc_applied, b.index,
+                    self.mus, self.geometry, self.l_mtu_ref, self.mstate, b.body_weight,
+                    b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
+                    self.gait, b.joint_inertia, self.limits, limit_cap, self.task_vector(),
+                    self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
+                    self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met,
+                    self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf)
+                done += steps
+                total = ret
+                if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
+                    code = kn.FALL_REASONS.index("non_finite_state")
+                if code == 0 and done % per_second == 0:
+                    trace.append(total)
+                    sec = len(trace) - 1
+                    if (best_trace is not None and self.cutoffs.enabled and sec < len(best_trace)
+                            and total < best_trace[sec] - self.cutoffs.behind_best_margin):
+                        code = kn.FALL_REASONS.index("cutoff_behind_best")
+                if progress is not None:
+                    progress(done * self.dt)
         self.k = done
         if record:
             rec = rec[: (done + record_every - 1) // record_every]

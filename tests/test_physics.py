@@ -44,6 +44,7 @@ from geyer_env.muscles import (
     default_muscle_params,
     mtu_geometry,
 )
+from geyer_env.pipeline import check_model, enable
 from geyer_env.simulation import Simulation
 
 LEGS = ("r", "l")
@@ -258,6 +259,7 @@ def settle_rigid_rig(phi_deg, pitch_deg: float, duration: float = 3.0, drop: flo
     biped = load_biped()
     m, idx = biped.model, biped.index
     m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    enable(m, "spring", "damper")  # the model disables both (it has none): the rig needs them
     d = mujoco.MjData(m)
     set_pose(biped, d, phi_deg, pitch_deg=pitch_deg)
     for leg in range(2):
@@ -266,7 +268,7 @@ def settle_rigid_rig(phi_deg, pitch_deg: float, duration: float = 3.0, drop: flo
             m.jnt_stiffness[jid] = K_RIG
             m.qpos_spring[qadr(idx, leg, j)] = d.qpos[qadr(idx, leg, j)]
             m.dof_damping[dadr(idx, leg, j)] = C_RIG
-    # lowest contact sphere just touching the floor
+    check_model(m)    # lowest contact sphere just touching the floor
     lowest = min(d.site_xpos[idx[I_SITE + p], 2] for p in range(4))
     d.qpos[idx[I_QPOS + 1]] = -lowest + biped.contact_radius + drop
     mujoco.mj_forward(m, d)
