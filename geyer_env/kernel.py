@@ -517,12 +517,14 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
               limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
-              cstate, xfrc, kp, kstate, total, met, cmus, cdev, cst, hbuf):
+              cstate, xfrc, kp, kstate, total, met, cmus, cdev, cst, hbuf, applied):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
-    ``(k - k0) // rec_every``) and the vertical GRF per foot of every step into ``grf_full``,
-    when those arrays are non-empty. ``total`` is the return so far (summed on step by step, in
+    ``(k - k0) // rec_every``), the vertical GRF per foot of every step into ``grf_full`` and
+    the forces handed to MuJoCo each step, ``[qfrc_applied, xfrc_applied.ravel()]``, into
+    ``applied`` (what :func:`replay_steps` needs to repeat the walk), when those arrays are
+    non-empty. ``total`` is the return so far (summed on step by step, in
     the same order as the Gymnasium env does). Returns (steps done, stop code, return).
     """
     no_stim = np.zeros(14)
@@ -560,5 +562,36 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
             row[1 + n_obs:1 + n_obs + n_aux] = aux
             row[1 + n_obs + n_aux:1 + n_obs + n_aux + nq] = qpos
             row[1 + n_obs + n_aux + nq:1 + n_obs + n_aux + nq + nv] = qvel
+        if applied.shape[0] > 0:
+            log_applied(applied[s], qfrc, xfrc)
         step2(m_ptr, d_ptr)
     return n_steps, 0, total
+
+
+@njit(cache=True)
+def log_applied(row, qfrc, xfrc) -> None:
+    """``row`` <- [qfrc_applied, xfrc_applied row by row]."""
+    nv = qfrc.shape[0]
+    row[:nv] = qfrc
+    for b in range(xfrc.shape[0]):
+        for c in range(6):
+            row[nv + 6 * b + c] = xfrc[b, c]
+
+
+@njit(cache=True)
+def replay_steps(step, m_ptr, d_ptr, applied, qfrc, xfrc, call_step) -> None:
+    """``step(m, d)`` once per row of ``applied`` (logged by :func:`run_steps`), with that
+    row's forces copied into ``qfrc_applied``/``xfrc_applied`` first: from the walk's initial
+    state this repeats the walk bit for bit, with nothing but MuJoCo in the loop.
+    ``call_step=False`` does only the copies (their cost, for the bench)."""
+    nv = qfrc.shape[0]
+    nb = xfrc.shape[0]
+    for k in range(applied.shape[0]):
+        row = applied[k]
+        for i in range(nv):
+            qfrc[i] = row[i]
+        for b in range(nb):
+            for c in range(6):
+                xfrc[b, c] = row[nv + 6 * b + c]
+        if call_step:
+            step(m_ptr, d_ptr)

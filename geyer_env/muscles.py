@@ -69,19 +69,27 @@ TAU_ACTIVATION = 0.01
 A_MIN = 0.01  # pre-activation and lower stimulation bound
 
 # ---------------------------------------------------------------------------------------------
-# Geometry: (7 muscles, 3 joints, 5) table: kind, r0 [m], phi_max [rad], phi_ref [rad], rho, s.
+# Geometry: (7 muscles, 3 joints, 7) table: kind, r0 [m], phi_max [rad], phi_ref [rad], rho, s,
+# and sin(phi_ref - phi_max) (a constant of the cosine arm's length change, kept with the
+# angles it comes from so that no step recomputes it; see set_geometry).
 # kind 0 = does not span the joint, 1 = cosine (variable) moment arm, 2 = constant arm.
 # ---------------------------------------------------------------------------------------------
-G_KIND, G_R0, G_PHIMAX, G_PHIREF, G_RHO, G_SIGN = range(6)
+G_KIND, G_R0, G_PHIMAX, G_PHIREF, G_RHO, G_SIGN, G_SIN_REF = range(7)
 _D = math.pi / 180.0
 
 
+def set_geometry(g: np.ndarray, m: int, j: int, kind: int, r0: float, phi_max: float,
+                 phi_ref: float, rho: float, s: float) -> None:
+    """Write the path of muscle ``m`` over joint ``j`` into the table ``g`` (angles in rad)."""
+    g[m, j] = (kind, r0, phi_max, phi_ref, rho, s, math.sin(phi_ref - phi_max))
+
+
 def _geometry_table() -> np.ndarray:
-    g = np.zeros((7, 3, 6))
+    g = np.zeros((7, 3, 7))
 
     def put(m: int, j: int, kind: int, r0: float, phimax_deg: float, phiref_deg: float,
             rho: float, s: float) -> None:
-        g[m, j] = (kind, r0, phimax_deg * _D, phiref_deg * _D, rho, s)
+        set_geometry(g, m, j, kind, r0, phimax_deg * _D, phiref_deg * _D, rho, s)
 
     put(SOL, ANKLE, 1, 0.05, 110.0, 80.0, 0.5, -1.0)
     put(TA, ANKLE, 1, 0.04, 80.0, 110.0, 0.7, +1.0)
@@ -224,7 +232,8 @@ def mtu_geometry(phi: np.ndarray, geometry: np.ndarray, l_mtu_ref: np.ndarray,
     ``moment[m, j]`` [m] such that the torque of muscle m on joint j is moment[m, j] * F_MTU
     (positive = increases the Geyer angle).
 
-    Cosine arm: r = r0 cos(phi - phi_max), Delta = r0 (sin(phi - phi_max) - sin(phi_ref - phi_max)).
+    Cosine arm: r = r0 cos(phi - phi_max), Delta = r0 (sin(phi - phi_max) - sin(phi_ref - phi_max))
+    (the last sine from the table's G_SIN_REF).
     Constant arm: r = r0, Delta = r0 (phi - phi_ref). l_MTU = l_ref + sum_j s rho Delta and the
     torque is -s r F: rho scales only the length change, not the arm (as in Geyer's model).
     """
@@ -242,7 +251,7 @@ def mtu_geometry(phi: np.ndarray, geometry: np.ndarray, l_mtu_ref: np.ndarray,
             if kind == 1.0:
                 phi_max = geometry[m, j, G_PHIMAX]
                 r = r0 * math.cos(phi[j] - phi_max)
-                delta = r0 * (math.sin(phi[j] - phi_max) - math.sin(phi_ref - phi_max))
+                delta = r0 * (math.sin(phi[j] - phi_max) - geometry[m, j, G_SIN_REF])
             else:
                 r = r0
                 delta = r0 * (phi[j] - phi_ref)

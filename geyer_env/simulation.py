@@ -51,6 +51,9 @@ class Result:
     load_full: np.ndarray = field(repr=False)  # (steps, 2) vertical GRF per foot [BW], every step
     record_every: int = 1
     return_trace: list[float] = field(default_factory=list)  # return at each whole second
+    #: (steps, nv + 6 nbody) forces handed to MuJoCo each step, [qfrc_applied, xfrc_applied]
+    #: (``run(log_applied=True)``; kernel.replay_steps repeats the walk from them)
+    applied: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
 
     @property
     def cut_off(self) -> bool:
@@ -160,13 +163,14 @@ class Simulation:
 
     def run(self, duration: float, record: bool = False, record_every: int = 1,
             progress: Callable[[float], None] | None = None, chunk_s: float = 1.0,
-            best_trace: list[float] | None = None) -> Result:
+            best_trace: list[float] | None = None, log_applied: bool = False) -> Result:
         """Simulate up to ``duration`` seconds from the initial state (stops at a fall).
 
         ``record``: keep a row every ``record_every`` steps; ``progress(t)`` is called between
         chunks of ``chunk_s`` simulated seconds. ``best_trace``: the best trial's return at each
         whole second; with cut-offs on, the run stops once its return falls more than
-        ``cutoffs.behind_best_margin`` below it (thesis 3.2.2).
+        ``cutoffs.behind_best_margin`` below it (thesis 3.2.2). ``log_applied``: keep the
+        forces handed to MuJoCo each step (``Result.applied``).
         """
         if not np.isfinite(duration) or duration <= 0:
             raise ConfigError(f"duration = {duration} s must be a positive number of seconds")
@@ -179,6 +183,7 @@ class Simulation:
         n_rec = (n_total + record_every - 1) // record_every if record else 0
         rec = np.zeros((n_rec, len(self.columns)))
         load_full = np.zeros((n_total if record else 0, 2))
+        applied = np.zeros((n_total if log_applied else 0, m.nv + 6 * m.nbody))
         if best_trace is not None:
             chunk_s = 1.0  # the behind-best rule compares whole seconds
         chunk = max(record_every, int(round(chunk_s / self.dt)) // record_every * record_every)
@@ -193,6 +198,7 @@ class Simulation:
                 n = min(chunk, n_total - done)
                 rec_view = rec[done // record_every:] if record else rec
                 grf_view = load_full[done:] if record else load_full
+                frc_view = applied[done:] if log_applied else applied
                 steps, code, ret = kn.run_steps(
                     kn.MJ_STEP1, kn.MJ_STEP2, m._address, d._address, n, done, self.dt,
                     d.qpos, d.qvel, d.qacc, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
@@ -202,7 +208,7 @@ class Simulation:
                     self.gait, b.joint_inertia, self.limits, limit_cap, self.task_vector(),
                     self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
                     self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met,
-                    self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf)
+                    self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf, frc_view)
                 done += steps
                 total = ret
                 if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
@@ -219,10 +225,11 @@ class Simulation:
         if record:
             rec = rec[: (done + record_every - 1) // record_every]
             load_full = load_full[:done]
+        applied = applied[:done]
         return Result(steps=done, dt=self.dt, fell=0 < code < kn.FIRST_CUTOFF,
                       fall_reason=kn.FALL_REASONS[code], episode_return=total, records=rec,
                       columns=self.columns, load_full=load_full, record_every=record_every,
-                      return_trace=trace)
+                      return_trace=trace, applied=applied)
 
 
 def initial_muscle_state(biped: Biped, data: mujoco.MjData, mus: np.ndarray,

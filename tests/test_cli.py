@@ -158,11 +158,21 @@ def test_bench_json_keys_and_ratio() -> None:
     r = cli("bench", "--json", "--duration", "1", "--repeats", "1", "--memory-check", "2")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
-    for key in ("bare_us_per_step", "full_us_per_step", "realtime_factor"):
-        assert out[key] > 0
+    for key in ("bare_us_per_step", "full_us_per_step", "realtime_factor",
+                "controller_us_per_step", "passive_bare_us_per_step", "stock_bare_us_per_step"):
+        assert out[key] > 0, key
     assert out["full_run_walked"] is True
     assert out["realtime_factor"] == pytest.approx(out["timestep_s"] / out["full_us_per_step"]
                                                    * 1e6)
+    # the bare step ran on the walk's own states: both replays repeat it bit for bit
+    assert out["replay_reproduces_walk"] is True
+    assert out["stock_replay_reproduces_walk"] is True
+    assert out["replay_copy_us_per_step"] < 0.2 * out["bare_us_per_step"]
+    # walking states are not the passive biped's: contact nearly always, fewer solver iterations
+    walking, passive = out["walking"], out["passive"]
+    assert walking["steps_without_contact"] < 0.05 < passive["steps_without_contact"]
+    assert walking["mean_solver_iterations"] < passive["mean_solver_iterations"]
+    assert 1.0 < walking["mean_contacts"] <= 4.0
 
 
 @pytest.mark.skipif(shutil.which("geyer-gait") is None, reason="package not installed")

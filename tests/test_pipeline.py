@@ -208,3 +208,46 @@ def test_geyer_contact_switches_mujocos_contact_off() -> None:
     fz = res.column("grf_heel_l_z_N") + res.column("grf_ball_l_z_N")
     assert fz.max() > 0.5 * sim.biped.body_weight  # the law carries the stance leg
     assert not Simulation("gh2010").model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+
+
+# ---- the bench's replay ------------------------------------------------------------------------
+@pytest.mark.parametrize("kw", [{"params": "young-1.3"},
+                                {"params": "default", "conditions": ["push", "exo-ankle"]},
+                                {"params": "gh2010", "contact": "geyer"}],
+                         ids=["young-1.3", "push+exo", "geyer-contact"])
+def test_replaying_the_logged_forces_repeats_the_walk_bit_for_bit(kw: dict) -> None:
+    """MuJoCo alone, fed each step's logged qfrc/xfrc_applied from the walk's initial state,
+    walks the same states: the bench's bare step is timed on walking states."""
+    from geyer_env import kernel as kn
+    from geyer_env.bench import _set_state, _state, stock_model
+
+    sim = Simulation(**kw)
+    res = sim.run(0.3 if kw.get("contact") == "geyer" else 3.0, log_applied=True)
+    assert res.applied.shape == (res.steps, sim.model.nv + 6 * sim.model.nbody)
+    end = sim.data.qpos.copy(), sim.data.qvel.copy()
+    sim.reset()
+    start = _state(sim.model, sim.data)
+    for m in (sim.model, stock_model(sim)):
+        d = mujoco.MjData(m)
+        _set_state(m, d, start)
+        kn.replay_steps(kn.MJ_STEP, m._address, d._address, res.applied, d.qfrc_applied,
+                        d.xfrc_applied, True)
+        assert np.array_equal(d.qpos, end[0]) and np.array_equal(d.qvel, end[1])
+    # a replay that drops the forces does not: the check can fail
+    d = mujoco.MjData(sim.model)
+    _set_state(sim.model, d, start)
+    kn.replay_steps(kn.MJ_STEP, sim.model._address, d._address, np.zeros_like(res.applied),
+                    d.qfrc_applied, d.xfrc_applied, True)
+    assert not np.array_equal(d.qpos, end[0])
+
+
+def test_the_stock_model_is_the_model_before_the_pipeline_was_trimmed() -> None:
+    from geyer_env.bench import stock_model
+
+    sim = Simulation("default")
+    stock = stock_model(sim)
+    assert stock.npair == 0 and not any(stock.opt.disableflags & int(b)
+                                        for b in DISABLED_STAGES.values())
+    spheres = [mujoco.mj_name2id(stock, mujoco.mjtObj.mjOBJ_GEOM, p) for p in CONTACT_POINTS]
+    assert (stock.geom_contype[spheres] == 2).all() and (stock.geom_conaffinity[spheres] == 1).all()
+    assert np.array_equal(stock.geom_solref[spheres], np.tile([0.03, 1.0], (4, 1)))
