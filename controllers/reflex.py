@@ -18,9 +18,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from geyer_env import observation as ob
+from geyer_env.compiled import step_jit
 from geyer_env.controllers import params as pr
 from geyer_env.muscles import GAS, GLU, HAM, HFL, SOL, TA, VAS
 
@@ -81,12 +81,12 @@ def new_state(dt: float, options: np.ndarray, grf_lag: int = 1,
     return n, buf, gait
 
 
-@njit(cache=True)
+@step_jit
 def _pos(x: float) -> float:
     return x if x > 0.0 else 0.0
 
 
-@njit(cache=True)
+@step_jit
 def _balance_pd(err: float, rate: float, k_p: float, k_d: float, glu_kp: float) -> tuple:
     """Trunk-balance PD drives [HAM, GLU, HFL] of GH2010's stance hip, before gating:
     [k_p e + k_d de]+ for HAM, [glu_kp k_p e + k_d de]+ for GLU, [-k_p e - k_d de]+ for HFL,
@@ -95,7 +95,7 @@ def _balance_pd(err: float, rate: float, k_p: float, k_d: float, glu_kp: float) 
             _pos(-k_p * err - k_d * rate))
 
 
-@njit(cache=True)
+@step_jit
 def _clip_stim(x: float) -> float:
     if x < 0.01:
         return 0.01
@@ -104,7 +104,7 @@ def _clip_stim(x: float) -> float:
     return x
 
 
-@njit(cache=True)
+@step_jit
 def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.ndarray,
                 bw_over_hat_weight: float, bw: float, n: np.ndarray, buf: np.ndarray,
                 gait: np.ndarray, stim: np.ndarray) -> None:

@@ -49,12 +49,11 @@ def main() -> None:
     print(f"{'set':24s} {'dt':>6s} {'walks':>9s} {'speed':>7s} {'cadence':>8s} {'stride':>7s} "
           f"{'GRF':>5s}")
     for r in rows:
-        status = f"fell {r['time_alive_s']:.1f}s" if r["fell"] else "60 s" if \
-            r["time_alive_s"] >= 60 else f"{r['time_alive_s']:.0f} s"
-        num = (lambda k, f: f.format(r[k]) if r[k] is not None else "-")
-        print(f"{r['params']:24s} {r['timestep_s'] * 1e3:5.1f}ms {status:>9s} "
-              f"{num('mean_speed_m_s', '{:7.3f}')} {num('cadence_steps_per_min', '{:8.1f}')} "
-              f"{num('stride_length_m', '{:7.3f}')} {num('peak_grf_vertical_BW', '{:5.2f}')}")
+        status = f"fell {r['time_alive_s']:.1f}s" if r["fell"] else f"{r['time_alive_s']:.0f} s"
+        cells = [f"{r[k]:{w}.{p}f}" if r[k] is not None else f"{'-':>{w}s}"
+                 for k, w, p in (("mean_speed_m_s", 7, 3), ("cadence_steps_per_min", 8, 1),
+                                 ("stride_length_m", 7, 3), ("peak_grf_vertical_BW", 5, 2))]
+        print(f"{r['params']:24s} {r['timestep_s'] * 1e3:5.1f}ms {status:>9s} " + " ".join(cells))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
 

@@ -61,9 +61,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from geyer_env import paths
+from geyer_env.compiled import step_jit
 from geyer_env.errors import ConfigError
 from geyer_env.muscles import (
     LEGS,
@@ -231,14 +231,14 @@ MAX_SEED = 2**53 - 1
 
 
 # ---- random numbers and the device profile (compiled) -----------------------------------------
-@njit(cache=True)
+@step_jit
 def _mix(z):
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True)
+@step_jit
 def uniform(seed: float, stream: int, counter: int) -> float:
     """U[0, 1) number ``counter`` of stream ``stream`` for ``seed``: SplitMix64 finaliser of the
     three integers (counter-based, no state)."""
@@ -249,7 +249,7 @@ def uniform(seed: float, stream: int, counter: int) -> float:
     return float(h >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True)
+@step_jit
 def exo_shape(phase: float, peak: float, rise: float, fall: float) -> float:
     """Device profile in [0, 1] at gait phase ``phase`` [% stride]: half-cosine rise over
     [peak - rise, peak], half-cosine fall over [peak, peak + fall], 0 elsewhere."""

@@ -23,7 +23,8 @@ Units: N, m, m/s; x forward, z up, ground at z = 0.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from geyer_env.compiled import step_jit
 
 BW_GH10 = 80.0 * 9.81  # N
 #: Layout of the contact parameter vector.
@@ -51,7 +52,7 @@ def contact_vector(model: str, body_weight: float = BW_GH10) -> np.ndarray:
     return v
 
 
-@njit(cache=True)
+@step_jit
 def point_force(z: float, vz: float, x: float, vx: float, sticking: float, x0: float,
                 cp: np.ndarray) -> tuple:
     """(F_x, F_z) of the ground on a point at height z [m] moving at (vx, vz) [m/s]."""
@@ -72,7 +73,7 @@ def point_force(z: float, vz: float, x: float, vx: float, sticking: float, x0: f
     return fx, fz
 
 
-@njit(cache=True)
+@step_jit
 def update_mode(fx: float, fz: float, x: float, vx: float, state: np.ndarray, p: int,
                 cp: np.ndarray) -> None:
     """Stick/slip transition of point ``p`` after a step; ``state[p] = (sticking, x0)``."""

@@ -25,9 +25,9 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from numba import njit
 
 from geyer_env import observation as ob
+from geyer_env.compiled import step_jit
 
 RULES = ("posture", "hip_window", "touchdown_angle", "liftoff_angle", "behind_best")
 
@@ -74,7 +74,7 @@ def new_state() -> np.ndarray:
     return np.zeros(N_STATE)
 
 
-@njit(cache=True)
+@step_jit
 def check(obs: np.ndarray, qpos: np.ndarray, hip_x: float, hip_z: float, contact: np.ndarray,
           t: float, kp: np.ndarray, state: np.ndarray, qadr: np.ndarray) -> int:
     """Index+1 in RULES of the first rule that fires at time ``t`` [s], 0 if none.

@@ -34,7 +34,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from geyer_env.compiled import step_jit
 
 # Layout of the task vector handed to the kernel.
 (T_TARGET_SPEED, T_DURATION, T_W_SPEED, T_W_EFFORT, T_EFFORT_KIND, T_POWER_NORM, T_BODY_MASS,
@@ -103,7 +104,7 @@ class Task:
                          self.w_head, self.head_height])
 
 
-@njit(cache=True)
+@step_jit
 def gait_measures(tau_limit_knee_r: float, tau_limit_knee_l: float, fz_r: float, fz_l: float,
                   task: np.ndarray) -> tuple:
     """(lam, gam) of one step: knee-limit moment [BW m] and GRF excess [BW] (module docstring).
@@ -120,7 +121,7 @@ def gait_measures(tau_limit_knee_r: float, tau_limit_knee_l: float, fz_r: float,
     return lam, gam
 
 
-@njit(cache=True)
+@step_jit
 def head_acceleration(ax_hip: float, az_hip: float, theta: float, dtheta: float,
                       ddtheta: float, h: float) -> tuple:
     """(a_x, a_z) [m/s^2] of the HAT point ``h`` [m] above the hip along the trunk axis.
@@ -143,7 +144,7 @@ def head_acceleration_series(ax_hip: np.ndarray, az_hip: np.ndarray, theta: np.n
     return np.vectorize(law)(ax_hip, az_hip, theta, dtheta, ddtheta, h)
 
 
-@njit(cache=True)
+@step_jit
 def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
                 lam: float = 0.0, gam: float = 0.0, eta: float = 0.0) -> tuple:
     """Reward of one step and its terms (alive, speed penalty, effort penalty, gait-measure

@@ -10,7 +10,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from geyer_env.compiled import step_jit
 
 K_LIMIT = 0.3 * 180.0 / math.pi      # 0.3 N m/deg = 17.19 N m/rad
 W_MAX = math.radians(1.0)            # 1 deg/s = 0.01745 rad/s
@@ -22,7 +23,7 @@ LIMITS = np.array([
 ])
 
 
-@njit(cache=True)
+@step_jit
 def soft_limit_torque(phi: float, dphi: float, lo: float, hi: float, inertia: float,
                       dt: float, cap: bool) -> float:
     """Torque [N m] of the soft limit at Geyer angle ``phi`` [rad] and rate ``dphi`` [rad/s].

@@ -20,11 +20,12 @@ import math
 
 import numba.experimental.function_type  # noqa: F401  (registers WrapperAddressProtocol typing)
 import numpy as np
-from numba import njit, types
+from numba import types
 
 from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env import observation as ob
+from geyer_env.compiled import step_jit
 from geyer_env.contact import C_MODEL, point_force, update_mode
 from geyer_env.controllers.reflex import (
     G_STANCE,
@@ -109,7 +110,7 @@ DEFAULT_TERMINATION = np.array([0.6, 1.0, -0.1])
 CONTACT_N = 1.0
 
 
-@njit(cache=True)
+@step_jit
 def sense(qpos, qvel, qacc, sensordata, xpos, site_xpos, xipos, cvel, subtree_com, body_mass,
           idx, mus, geometry, l_mtu_ref, mstate, bw, term, obs, aux, moment, lm, cp, cstate,
           cwork) -> None:
@@ -237,7 +238,7 @@ def sense(qpos, qvel, qacc, sensordata, xpos, site_xpos, xipos, cvel, subtree_co
     aux[A_DONE] = code
 
 
-@njit(cache=True)
+@step_jit
 def condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf) -> None:
     """Spasticity (thesis 5.3.2) and hyper-reflexes on this step's stimulations, in place:
     S <- clip(S r + tone + hyper, 0.01, 1), r = 1 + (k - 1) U, U = conditions.uniform(seed,
@@ -275,7 +276,7 @@ def condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf) -> None:
         cst[cn.CS_HEAD] = (head + 1) % L
 
 
-@njit(cache=True)
+@step_jit
 def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
     """Device torque (added to ``qfrc``) and pushes (``xfrc`` of the HAT) of this step.
 
@@ -341,7 +342,7 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
         aux[A_PUSH] = f
 
 
-@njit(cache=True)
+@step_jit
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
         dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus, cdev,
         cst, hbuf, xfrc, record_met) -> None:
@@ -439,7 +440,7 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     cst[cn.CS_STEP] += 1.0
 
 
-@njit(cache=True)
+@step_jit
 def apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx) -> None:
     """Geyer contact: put this step's point forces on the feet, then update stick/slip modes.
 
@@ -469,7 +470,7 @@ def apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx) -> None:
         xfrc[foot, 4] = ty
 
 
-@njit(cache=True)
+@step_jit
 def check_cutoffs(obs, qpos, aux, t, kp, kstate, idx) -> int:
     """The early cut-off rules (geyer_env.cutoffs) on the sensed state; 0 or a rule index+1."""
     return co.check(obs, qpos, aux[A_HIP], aux[A_HIP + 1], aux[A_CONTACT:A_CONTACT + 2], t, kp,
@@ -502,7 +503,7 @@ MJ_STEP2 = _MjFunction("mj_step2")
 MJ_STEP = _MjFunction("mj_step")
 
 
-@njit(cache=True)
+@step_jit
 def mj_untimed(fn, m_ptr, d_ptr, timer) -> None:
     """Call MuJoCo's ``fn(m, d)`` with its stage timers off: ``timer`` is
     ``pipeline.TIMER_CELL``, cleared for the call and restored after (the GIL is held)."""
@@ -512,12 +513,18 @@ def mj_untimed(fn, m_ptr, d_ptr, timer) -> None:
     timer[0] = saved
 
 
-@njit(cache=True)
+def new_scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Work arrays of :func:`run_steps` (compiled code allocates nothing): no stimulation
+    input (14), one leg's MTU lengths (7), Geyer contact point x, vx, Fx, Fz (4, 4)."""
+    return np.zeros(14), np.empty(7), np.zeros((4, 4))
+
+
+@step_jit
 def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sensordata, xpos,
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
               limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
-              cstate, xfrc, kp, kstate, total, met, cmus, cdev, cst, hbuf, applied):
+              cstate, xfrc, kp, kstate, total, met, cmus, cdev, cst, hbuf, applied, scratch):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
@@ -525,15 +532,10 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
     the forces handed to MuJoCo each step, ``[qfrc_applied, xfrc_applied.ravel()]``, into
     ``applied`` (what :func:`replay_steps` needs to repeat the walk), when those arrays are
     non-empty. ``total`` is the return so far (summed on step by step, in
-    the same order as the Gymnasium env does). Returns (steps done, stop code, return).
+    the same order as the Gymnasium env does). ``scratch`` is :func:`new_scratch`'s
+    (no_stim, lm, cwork). Returns (steps done, stop code, return).
     """
-    no_stim = np.zeros(14)
-    lm = np.empty(7)
-    cwork = np.zeros((4, 4))
-    n_obs = obs.shape[0]
-    n_aux = aux.shape[0]
-    nq = qpos.shape[0]
-    nv = qvel.shape[0]
+    no_stim, lm, cwork = scratch
     for s in range(n_steps):
         k = k0 + s
         t = k * dt
@@ -558,27 +560,29 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
         if rec.shape[0] > 0 and s % rec_every == 0:
             row = rec[s // rec_every]
             row[0] = t
-            row[1:1 + n_obs] = obs
-            row[1 + n_obs:1 + n_obs + n_aux] = aux
-            row[1 + n_obs + n_aux:1 + n_obs + n_aux + nq] = qpos
-            row[1 + n_obs + n_aux + nq:1 + n_obs + n_aux + nq + nv] = qvel
+            c = 1
+            for src in (obs, aux, qpos, qvel):  # element by element: no temporary array
+                for i in range(src.shape[0]):
+                    row[c + i] = src[i]
+                c += src.shape[0]
         if applied.shape[0] > 0:
             log_applied(applied[s], qfrc, xfrc)
         step2(m_ptr, d_ptr)
     return n_steps, 0, total
 
 
-@njit(cache=True)
+@step_jit
 def log_applied(row, qfrc, xfrc) -> None:
     """``row`` <- [qfrc_applied, xfrc_applied row by row]."""
     nv = qfrc.shape[0]
-    row[:nv] = qfrc
+    for i in range(nv):
+        row[i] = qfrc[i]
     for b in range(xfrc.shape[0]):
         for c in range(6):
             row[nv + 6 * b + c] = xfrc[b, c]
 
 
-@njit(cache=True)
+@step_jit
 def replay_steps(step, m_ptr, d_ptr, applied, qfrc, xfrc, call_step) -> None:
     """``step(m, d)`` once per row of ``applied`` (logged by :func:`run_steps`), with that
     row's forces copied into ``qfrc_applied``/``xfrc_applied`` first: from the walk's initial

@@ -34,8 +34,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from geyer_env.compiled import step_jit
 from geyer_env.muscles import (
     MUSCLES,
     N_PER_LEG,
@@ -74,7 +74,7 @@ def muscle_table(mus: np.ndarray) -> np.ndarray:
 MET_NONE, MET_UMBERGER, MET_WANG, MET_BOTH = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@step_jit
 def muscle_rates(u: float, a: float, l_ce: float, v_ce: float, f_mtu: float, mus: np.ndarray,
                  table: np.ndarray, i: int, which: int = MET_BOTH) -> tuple:
     """(Umberger 2003, Wang 2012) metabolic rate of muscle ``i`` [W].

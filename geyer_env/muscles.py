@@ -21,7 +21,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from geyer_env.compiled import step_jit
 
 MUSCLES: tuple[str, ...] = ("SOL", "TA", "GAS", "VAS", "HAM", "GLU", "HFL")
 LEGS: tuple[str, ...] = ("r", "l")
@@ -130,7 +131,7 @@ def muscle_labels() -> list[str]:
 # ---------------------------------------------------------------------------------------------
 # Element laws (normalised: lengths in l_opt, forces in F_max).
 # ---------------------------------------------------------------------------------------------
-@njit(cache=True)
+@step_jit
 def tendon_force(l_se: float, l_slack: float, eps_ref: float) -> float:
     """Series elasticity f_SE = (eps / eps_ref)^2 for strain eps = (l_SE - l_slack)/l_slack > 0.
 
@@ -143,14 +144,14 @@ def tendon_force(l_se: float, l_slack: float, eps_ref: float) -> float:
     return x * x
 
 
-@njit(cache=True)
+@step_jit
 def ce_force_length(l_ce_norm: float, w: float, ln_c: float) -> float:
     """Active force-length f_L = exp(ln(c) * |(l - 1)/w|^3), l = l_CE / l_opt; f_L(1) = 1."""
     x = abs((l_ce_norm - 1.0) / w)
     return math.exp(ln_c * x * x * x)
 
 
-@njit(cache=True)
+@step_jit
 def parallel_force(l_ce_norm: float, w: float) -> float:
     """Parallel elasticity f_PE = ((l - 1)/w)^2 for l = l_CE/l_opt > 1, else 0 (units F_max).
 
@@ -162,7 +163,7 @@ def parallel_force(l_ce_norm: float, w: float) -> float:
     return x * x
 
 
-@njit(cache=True)
+@step_jit
 def buffer_force(l_ce_norm: float, w: float) -> float:
     """Buffer elasticity f_BE = ((l - (1 - w))/(w/2))^2 for l < 1 - w, else 0 (units F_max).
 
@@ -174,7 +175,7 @@ def buffer_force(l_ce_norm: float, w: float) -> float:
     return x * x
 
 
-@njit(cache=True)
+@step_jit
 def force_velocity(u: float, n_ecc: float, k: float) -> float:
     """Force-velocity factor f_v(u), u = v_CE / (v_max * l_opt), lengthening positive.
 
@@ -186,7 +187,7 @@ def force_velocity(u: float, n_ecc: float, k: float) -> float:
     return n_ecc + (n_ecc - 1.0) * (u - 1.0) / (7.56 * k * u + 1.0)
 
 
-@njit(cache=True)
+@step_jit
 def force_velocity_inverse(f_v: float, n_ecc: float, k: float) -> float:
     """Normalised CE velocity u = v_CE/(v_max l_opt) that produces the factor f_v.
 
@@ -201,7 +202,7 @@ def force_velocity_inverse(f_v: float, n_ecc: float, k: float) -> float:
     return 1.0 + 0.01 * (f_v - n_ecc)
 
 
-@njit(cache=True)
+@step_jit
 def ce_velocity(activation: float, l_ce: float, l_mtu: float, mus: np.ndarray, i: int):
     """Instantaneous CE velocity and MTU force of muscle ``i``.
 
@@ -223,7 +224,7 @@ def ce_velocity(activation: float, l_ce: float, l_mtu: float, mus: np.ndarray, i
     return u * mus[P_VMAX, i] * l_opt, f_se * mus[P_FMAX, i]
 
 
-@njit(cache=True)
+@step_jit
 def mtu_geometry(phi: np.ndarray, geometry: np.ndarray, l_mtu_ref: np.ndarray,
                  l_mtu: np.ndarray, moment: np.ndarray) -> None:
     """MTU lengths and joint moment arms of one leg's seven muscles.

@@ -123,6 +123,7 @@ class Simulation:
         self.l_mtu_ref = L_MTU_REF.copy()
         self.limits = LIMITS.copy()
         self.columns = record_columns(self.biped)
+        self.scratch = kn.new_scratch()
         self.reset()
 
     @property
@@ -208,7 +209,8 @@ class Simulation:
                     self.gait, b.joint_inertia, self.limits, limit_cap, self.task_vector(),
                     self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
                     self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met,
-                    self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf, frc_view)
+                    self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf, frc_view,
+                    self.scratch)
                 done += steps
                 total = ret
                 if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence

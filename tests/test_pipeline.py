@@ -81,22 +81,30 @@ def test_stage_timers_are_off_while_stepping_and_restored_after() -> None:
 
 
 def test_stage_timers_come_back_after_threads_overlap() -> None:
-    inside = threading.Barrier(2)
+    inside = threading.Barrier(3, timeout=30)  # the two threads and this one
+    leave_a, left_a = threading.Event(), threading.Event()
 
-    def hold() -> None:
+    def hold(leave: threading.Event | None, left: threading.Event | None) -> None:
         with no_stage_timers():
             inside.wait()
-            inside.wait()
+            if leave is not None:
+                leave.wait(30)
+        if left is not None:
+            left.set()
 
-    a, b = threading.Thread(target=hold), threading.Thread(target=hold)
+    a = threading.Thread(target=hold, args=(leave_a, left_a))
+    b_leave = threading.Event()
+    b = threading.Thread(target=hold, args=(b_leave, None))
     a.start()
     b.start()
-    inside.wait()  # never reached with fewer than 2 parties; both threads are inside
-    a.join(timeout=0.0)
+    inside.wait()  # both threads are inside
     assert not stage_timer_installed()
-    inside.wait()
-    a.join()
-    b.join()
+    leave_a.set()  # the first one out must not restore the timers under the other
+    assert left_a.wait(30)
+    assert not stage_timer_installed()
+    b_leave.set()
+    a.join(30)
+    b.join(30)
     assert stage_timer_installed()
 
 
