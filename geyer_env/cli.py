@@ -190,10 +190,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     np.savetxt(out / "timeseries.csv", res.records, delimiter=",", header=header, comments="",
                fmt="%.9g")
     if args.video:
+        from geyer_env.model import load_biped
         from geyer_env.render import write_video
 
         qcols = [i for i, c in enumerate(res.columns) if c.startswith("qpos_")]
-        n = write_video(out / "walk.mp4", sim.model, res.records[:, qcols], res.column("time"))
+        n = write_video(out / "walk.mp4", load_biped(visual=True).model, res.records[:, qcols],
+                        res.column("time"))
         summary["video"] = "walk.mp4"
         summary["video_frames"] = n
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

@@ -39,7 +39,7 @@ from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import HEAD_HEIGHT, Task
-from geyer_env.model import diverged
+from geyer_env.model import diverged, load_biped
 from geyer_env.pipeline import TIMER_CELL, no_stage_timers
 from geyer_env.simulation import Simulation
 
@@ -187,9 +187,15 @@ class WalkerEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.sim.model, self.height, self.width)
-        self._renderer.update_scene(self.sim.data, camera="side")
+        if self._renderer is None:  # the physics model has no camera or segments to draw
+            self._render_model = load_biped(visual=True).model
+            self._render_data = mujoco.MjData(self._render_model)
+            self._renderer = mujoco.Renderer(self._render_model, self.height, self.width)
+        d, rd = self.sim.data, self._render_data
+        rd.qpos[:] = d.qpos
+        rd.qvel[:] = d.qvel
+        mujoco.mj_forward(self._render_model, rd)
+        self._renderer.update_scene(rd, camera="side")
         return self._renderer.render()
 
     def close(self) -> None:

@@ -41,6 +41,7 @@ from geyer_env.fitness import (
     T_HEAD_HEIGHT,
     T_POWER_NORM,
     T_W_GRF,
+    T_W_HEAD,
     T_W_LIMIT,
     gait_measures,
     head_acceleration,
@@ -345,12 +346,12 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
 @step_jit
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
         dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus, cdev,
-        cst, hbuf, xfrc, record_met) -> None:
+        cst, hbuf, xfrc, recorded) -> None:
     """Apply torques, compute stimulations, metabolic rates (``met``: metabolics.muscle_table),
     advance muscle states, score the step.
 
     The metabolic rates cost about as much as the rest of the step's kernel work: both are
-    computed when ``record_met`` (a recorded row, the env), otherwise only the one that the
+    computed when ``recorded`` (a recorded row, the env), otherwise only the one that the
     effort term scores (none for a force or activation effort; the other is left NaN).
 
     ``cmus``, ``cdev``, ``cst``, ``hbuf``: the conditions' arrays and state
@@ -385,7 +386,7 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf)
 
     kind = int(task[T_EFFORT_KIND])
-    if record_met:
+    if recorded:
         which = MET_BOTH
     elif kind == 1:
         which = MET_UMBERGER
@@ -422,15 +423,19 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         for i in range(14):
             effort += aux[A_ACT + i] ** p
         effort /= 14.0
-    ahx, ahz = head_acceleration(aux[A_HAT_ACC], aux[A_HAT_ACC + 1], obs[ob.THETA],
-                                 obs[ob.DTHETA], aux[A_HAT_ACC + 2], task[T_HEAD_HEIGHT])
-    aux[A_HEAD_ACC] = math.sqrt(ahx * ahx + ahz * ahz)
+    eta = 0.0  # |a_head| / g, computed where it is recorded or scored (else aux holds NaN)
+    if recorded or task[T_W_HEAD] > 0.0:
+        ahx, ahz = head_acceleration(aux[A_HAT_ACC], aux[A_HAT_ACC + 1], obs[ob.THETA],
+                                     obs[ob.DTHETA], aux[A_HAT_ACC + 2], task[T_HEAD_HEIGHT])
+        aux[A_HEAD_ACC] = math.sqrt(ahx * ahx + ahz * ahz)
+        eta = aux[A_HEAD_ACC] * task[T_BODY_MASS] / task[T_BODY_WEIGHT]
+    else:
+        aux[A_HEAD_ACC] = math.nan
     lam = gam = 0.0
     if task[T_W_LIMIT] > 0.0 or task[T_W_GRF] > 0.0:
         lam, gam = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
                                  aux[A_GRF + 1] + aux[A_GRF + 3], aux[A_GRF + 5] + aux[A_GRF + 7],
                                  task)
-    eta = aux[A_HEAD_ACC] * task[T_BODY_MASS] / task[T_BODY_WEIGHT]  # |a_head| / g
     r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam, eta)
     aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r

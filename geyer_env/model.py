@@ -56,17 +56,32 @@ class Biped:
         return float(self.model.opt.timestep)
 
 
-def load_biped(timestep: float | None = None, xml: str | None = None) -> Biped:
+#: Geom group of the segments' capsules: drawn, never colliding, left out of the physics model.
+VISUAL_GROUP = 1
+
+
+def load_biped(timestep: float | None = None, xml: str | None = None,
+               visual: bool = False) -> Biped:
     """Load ``assets/biped.xml`` (or the MJCF text ``xml``); optionally override its time step.
 
-    The model is refused (ConfigError) if one of the pipeline stages it disables would drop an
-    element it declares (geyer_env.pipeline.check_model).
+    ``visual=False`` (the physics model, what :class:`Simulation` steps) leaves out what only a
+    picture needs: the geoms of VISUAL_GROUP, the cameras and the lights. MuJoCo would place
+    each of them every step (about 5 % of a walking ``mj_step``); nothing else changes (the
+    inertias are declared, not computed from geoms), so both models walk the same states bit
+    for bit. Render with ``visual=True``. The model is refused (ConfigError) if one of the
+    pipeline stages it disables would drop an element it declares
+    (geyer_env.pipeline.check_model).
     """
-    if xml is None:
-        m = mujoco.MjModel.from_xml_path(str(paths.model_path()))
-    else:
-        m = mujoco.MjModel.from_xml_string(xml)
-    check_model(m, "the biped's MJCF" if xml is not None else str(paths.model_path()))
+    source = str(paths.model_path()) if xml is None else "the biped's MJCF"
+    spec = (mujoco.MjSpec.from_file(str(paths.model_path())) if xml is None
+            else mujoco.MjSpec.from_string(xml))
+    if not visual:
+        for g in [g for g in spec.geoms if g.group == VISUAL_GROUP]:
+            spec.delete(g)
+        for e in list(spec.cameras) + list(spec.lights):
+            spec.delete(e)
+    m = spec.compile()
+    check_model(m, source)
     if timestep is not None:
         m.opt.timestep = float(timestep)
     idx = np.zeros(N_INDEX, dtype=np.int64)

@@ -10,7 +10,9 @@ import numpy as np
 
 def frames_from_qpos(model, qpos: np.ndarray, times: np.ndarray, fps: float,
                      width: int = 640, height: int = 480, camera: str = "side"):
-    """Yield RGB frames (height, width, 3) at ``fps`` from recorded joint positions."""
+    """Yield RGB frames (height, width, 3) at ``fps`` from recorded joint positions.
+
+    ``model``: the biped as drawn, ``geyer_env.model.load_biped(visual=True).model``."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     import mujoco
 

@@ -108,7 +108,7 @@ def render(run_dir: str | Path, fmt: str = "mp4", fps: float = 30.0, stick: bool
     from geyer_env.model import load_biped
     from geyer_env.render import write_video
 
-    model = load_biped().model
+    model = load_biped(visual=True).model
     qpos = np.zeros((len(run.time), model.nq))
     for j in range(model.njnt):
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
