@@ -66,6 +66,8 @@ def test_contact_penetration_in_single_support_is_calibrated_to_gh10(walk) -> No
     # GH10: one foot flat on two points carrying ~BW: BW / (2 k_y) = 5.0 mm
     gh10_mm = 1000 * sim.biped.body_weight / (2 * K_Y_GH10)
     assert gh10_mm == pytest.approx(5.0, abs=0.01)
+    print(f"\nmean single-support penetration {mean_mm:.2f} mm over {len(pens)} samples "
+          f"(GH10 {gh10_mm:.2f} mm)")
     assert 4.0 < mean_mm < 7.0, f"mean single-support penetration {mean_mm:.2f} mm"
 
 
