@@ -1,7 +1,10 @@
 """Speed of the model: MuJoCo's bare step on walking states against the full step, side by side.
 
-Every figure is a median over ``repeats`` timings, all paths alternated in one process (the VM
-this was developed on switches between a quiet and a ~1.8x slower state):
+Every figure is a median over ``repeats`` rounds, each round timing every path once in
+alternation, all in one process (the VM this was developed on switches between a quiet and a
+~1.8x slower state for seconds to minutes). Ratios are the medians of the ratios within a
+round, so a change of state between rounds cancels; ``fastest_us`` holds each path's fastest
+round (the quietest the machine was during the run).
 
 * **full**: :meth:`Simulation.run` without recording: muscles, reflexes, delays, joint limits
   and MuJoCo's step, all in compiled code, walking.
@@ -172,7 +175,11 @@ def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
         for k, f in paths_.items():
             times[k].append(f())
     med = {k: statistics.median(v) for k, v in times.items()}
-    # the controller's cost, per repeat (bare and full of the same round), then the median
+
+    def paired(a: str, b: str) -> float:  # median over rounds of a / b within the round
+        return statistics.median(x / y for x, y in zip(times[a], times[b], strict=True))
+
+    # the controller's cost, per round (bare and full of the same round), then the median
     controller = statistics.median(f - b for f, b in zip(times["full"], times["bare"],
                                                           strict=True))
     rss0 = _rss_mb()
@@ -190,9 +197,10 @@ def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
         "stock_bare_us_per_step": med["stock_bare"],
         "passive_bare_us_per_step": med["passive_bare"],
         "replay_copy_us_per_step": med["replay_copy"],
-        "full_over_bare": med["full"] / med["bare"],
-        "full_over_stock_bare": med["full"] / med["stock_bare"],
-        "bare_over_stock_bare": med["bare"] / med["stock_bare"],
+        "full_over_bare": paired("full", "bare"),
+        "full_over_stock_bare": paired("full", "stock_bare"),
+        "bare_over_stock_bare": paired("bare", "stock_bare"),
+        "full_over_passive_bare": paired("full", "passive_bare"),
         "realtime_factor": dt / (med["full"] * 1e-6),
         "bare_realtime_factor": dt / (med["bare"] * 1e-6),
         "replay_reproduces_walk": reproduced["trimmed"],
@@ -206,6 +214,8 @@ def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
         "rss_mb_before_long_run": rss0,
         "rss_mb_after_long_run": rss1,
         "long_run_s": memory_check_s,
+        "fastest_us": {k: min(v) for k, v in times.items()},
+        "fastest_realtime_factor": dt / (min(times["full"]) * 1e-6),
         "all_us": times,
         "numpy": np.__version__,
         "mujoco": mujoco.__version__,
@@ -240,7 +250,11 @@ def format_table(r: dict) -> str:
         f"  passive biped, stock model (old figure)  {r['passive_bare_us_per_step']:7.2f} us/step",
         f"  replay copies alone                      {r['replay_copy_us_per_step']:7.2f} us/step",
         f"  full / bare {r['full_over_bare']:.3f}   full / stock bare "
-        f"{r['full_over_stock_bare']:.3f}   bare / stock bare {r['bare_over_stock_bare']:.3f}",
+        f"{r['full_over_stock_bare']:.3f}   bare / stock bare {r['bare_over_stock_bare']:.3f}"
+        "   (medians of the ratios within a round)",
+        f"  fastest round: full {r['fastest_us']['full']:.2f} us/step "
+        f"({r['fastest_realtime_factor']:.1f}x real time), bare {r['fastest_us']['bare']:.2f}, "
+        f"stock bare {r['fastest_us']['stock_bare']:.2f}",
         f"  walking: {w['mean_contacts']:.2f} contacts, {w['mean_solver_iterations']:.2f} solver "
         f"iterations per step, {100 * w['steps_without_contact']:.0f} % without contact; "
         f"passive: {p['mean_contacts']:.2f}, {p['mean_solver_iterations']:.2f}, "

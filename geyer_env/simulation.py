@@ -34,7 +34,7 @@ from geyer_env.muscles import (
     default_muscle_params,
     mtu_geometry,
 )
-from geyer_env.pipeline import no_stage_timers
+from geyer_env.pipeline import check_model, no_stage_timers
 
 
 @dataclass
@@ -140,7 +140,12 @@ class Simulation:
         return 1 if self.contact == "mujoco" else 0
 
     def reset(self) -> None:
-        """GH10 initial state; A = 0.01, tendons exactly slack, empty delay lines."""
+        """GH10 initial state; A = 0.01, tendons exactly slack, empty delay lines.
+
+        Refuses (ConfigError) a model changed since loading so that a disabled pipeline stage
+        would drop an element (say ``model.dof_damping`` set: enable the stage first with
+        ``geyer_env.pipeline.enable``)."""
+        check_model(self.model, "Simulation.model")
         self.rp = self.params.reflex_vector()
         self.ro = self.params.option_vector()
         self.met = muscle_table(self.mus)  # muscle masses follow the current F_max, l_opt

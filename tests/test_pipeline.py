@@ -259,3 +259,15 @@ def test_the_stock_model_is_the_model_before_the_pipeline_was_trimmed() -> None:
     spheres = [mujoco.mj_name2id(stock, mujoco.mjtObj.mjOBJ_GEOM, p) for p in CONTACT_POINTS]
     assert (stock.geom_contype[spheres] == 2).all() and (stock.geom_conaffinity[spheres] == 1).all()
     assert np.array_equal(stock.geom_solref[spheres], np.tile([0.03, 1.0], (4, 1)))
+
+
+def test_a_model_changed_at_run_time_is_refused_before_it_walks() -> None:
+    from geyer_env.pipeline import enable
+
+    sim = Simulation("default")
+    sim.model.dof_damping[3] = 2.0  # a joint damper, but the damper stage is disabled
+    with pytest.raises(ConfigError, match="damper"):
+        sim.run(0.01)
+    enable(sim.model, "damper")
+    res = sim.run(0.01)
+    assert res.steps == 20
