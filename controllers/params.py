@@ -17,6 +17,7 @@ Every value is checked against its allowed range; errors name the field and the 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -154,6 +155,16 @@ class ReflexParams:
     name: str = "custom"
     source: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
+    #: tables the file did not have, whose values are therefore the defaults ("reflex": GH10
+    #: Table I; "options": the documented option defaults); said on the command line and kept
+    #: in summary.json as ``params_defaulted_tables``
+    defaulted: tuple[str, ...] = ()
+
+    def defaulted_note(self) -> str:
+        """One line saying what a file without some tables applies ("" if it had both)."""
+        said = {"reflex": "no [reflex] table: every reflex gain is GH10 Table I's",
+                "options": "no [options] table: every model option takes its default"}
+        return "; ".join(f"{self.source}: {said[t]}" for t in self.defaulted)
 
     def reflex_vector(self) -> np.ndarray:
         """Reflex values in the compiled order (REFLEX_NAMES), float64."""
@@ -192,8 +203,9 @@ class ReflexParams:
                 options[k] = val
             else:
                 raise ConfigError(f"unknown parameter '{k}'")
-        return from_mapping({"reflex": reflex, "options": options}, name=self.name,
-                            source=self.source)
+        return dataclasses.replace(
+            from_mapping({"reflex": reflex, "options": options}, name=self.name,
+                         source=self.source), defaulted=self.defaulted)
 
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "reflex": dict(self.reflex), "options": dict(self.options)}
@@ -319,7 +331,13 @@ def load(name_or_path: str | Path) -> ReflexParams:
     from geyer_env.tomlfiles import read
 
     data, path = read(name_or_path, params_dir(), "parameter set")
-    return from_mapping(data, name=path.stem, source=str(path))
+    missing = tuple(t for t in ("reflex", "options") if t not in data)
+    if len(missing) == 2:
+        raise ConfigError(f"{path}: no [reflex] or [options] table, so nothing to apply; "
+                          "allowed: a [reflex] table (gains not named keep Table I's values) "
+                          "and/or an [options] table (options not named keep their defaults)")
+    return dataclasses.replace(from_mapping(data, name=path.stem, source=str(path)),
+                               defaulted=missing)
 
 
 def table1() -> ReflexParams:

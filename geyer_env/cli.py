@@ -132,6 +132,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from geyer_env.summary import file_sha256, package_versions, summarize
 
     params = pr.load(args.params)
+    if params.defaulted:
+        print(f"note: {params.defaulted_note()}", file=sys.stderr)
     overrides = dict(pr.parse_assignment(t) for t in args.set or [])
     if overrides:
         params = params.with_values(**overrides)
@@ -171,6 +173,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "params_name": params.name,
         "params_source": params.source,
         "params_overrides": overrides,
+        "params_defaulted_tables": list(params.defaulted),
         "reflex": params.reflex,
         "options": params.options,
         "seed": args.seed,

@@ -9,6 +9,7 @@ gait states, so the same inputs always give the same numbers.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -183,10 +184,14 @@ class Simulation:
         if record_every < 1:
             raise ConfigError(f"record_every = {record_every} must be >= 1")
         with no_stage_timers():
-            self.reset()
-        b, m, d = self.biped, self.model, self.data
+            b, m, d = self.biped, self.model, self.data
         n_total = int(round(duration / self.dt))
         n_rec = (n_total + record_every - 1) // record_every if record else 0
+        row_bytes = 8 * ((len(self.columns) / record_every + 2) if record else 0.0)
+        if log_applied:
+            row_bytes += 8 * (m.nv + 6 * m.nbody)
+        _check_recording(duration, self.dt, row_bytes, record_every)
+        self.reset()
         rec = np.zeros((n_rec, len(self.columns)))
         load_full = np.zeros((n_total if record else 0, 2))
         applied = np.zeros((n_total if log_applied else 0, m.nv + 6 * m.nbody))
@@ -237,6 +242,34 @@ class Simulation:
                       fall_reason=kn.FALL_REASONS[code], episode_return=total, records=rec,
                       columns=self.columns, load_full=load_full, record_every=record_every,
                       return_trace=trace, applied=applied)
+
+
+def available_memory_bytes() -> float:
+    """Memory the system can still give this process [bytes] (Linux MemAvailable), else inf."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    return math.inf
+
+
+def _check_recording(duration: float, dt: float, bytes_per_step: float,
+                     record_every: int) -> None:
+    """Refuse a run whose recording cannot fit in memory (one line, naming the allowed range)."""
+    if bytes_per_step <= 0.0:
+        return
+    need = duration / dt * bytes_per_step
+    have = 0.8 * available_memory_bytes()
+    if need > have:
+        longest = have / bytes_per_step * dt
+        raise ConfigError(f"duration = {duration:g} s recorded every {record_every} step(s) "
+                          f"needs {need / 2**30:.3g} GiB of memory, {have / 2**30:.3g} GiB are "
+                          f"free; allowed: duration up to {longest:.0f} s at this recording "
+                          "rate (record less often, e.g. --record-hz, or walk without "
+                          "recording)")
 
 
 def initial_muscle_state(biped: Biped, data: mujoco.MjData, mus: np.ndarray,

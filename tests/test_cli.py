@@ -195,3 +195,43 @@ def test_gh2010_and_default_walk_60s(tmp_path: Path) -> None:
         assert s["fell"] is False and s["time_alive_s"] == pytest.approx(60.0)
         assert s["steady_strides"] >= 40
         assert 1.1 < s["mean_speed_m_s"] < 1.5
+
+
+# ---- bad input found in a first try (issue: a product a newcomer can pick up) ----------------
+def test_a_duration_that_cannot_be_recorded_is_refused_in_one_line(tmp_path: Path) -> None:
+    r = cli("simulate", "--duration", "1e9", "--quiet", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "duration = 1e+09 s" in lines[0] and "allowed" in lines[0], r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "x" / "summary.json").exists()
+
+
+def test_a_parameter_file_without_tables_is_refused_and_a_partial_one_says_what_it_applies(
+        tmp_path: Path) -> None:
+    empty = tmp_path / "empty.toml"
+    empty.write_text("[meta]\nnote = \"nothing else\"\n")
+    r = cli("simulate", "--params", str(empty), "--duration", "0.2", "--quiet",
+            "--out", str(tmp_path / "e"))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "[reflex]" in lines[0] and "[options]" in lines[0], r.stderr
+
+    partial = tmp_path / "gains.toml"
+    partial.write_text("[reflex]\nG_SOL = 1.3\n")
+    r = cli("simulate", "--params", str(partial), "--duration", "0.2", "--quiet",
+            "--out", str(tmp_path / "p"))
+    assert r.returncode == 0, r.stderr
+    notes = [ln for ln in r.stderr.splitlines() if ln.startswith("note:")]
+    assert len(notes) == 1 and "no [options] table" in notes[0]
+    s = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert s["params_defaulted_tables"] == ["options"] and s["reflex"]["G_SOL"] == 1.3
+
+
+def test_a_storage_whose_driver_is_missing_names_the_package(tmp_path: Path) -> None:
+    r = cli("optimize", "--study", "nodriver", "--sampler", "random", "--trials", "1",
+            "--duration", "0.2", "--target-speed", "1.3",
+            "--storage", "postgresql+pg8000://u@127.0.0.1:1/db",
+            cwd=tmp_path)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "pg8000" in lines[0] and "pip install pg8000" in lines[0], r.stderr

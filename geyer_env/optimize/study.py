@@ -148,8 +148,38 @@ def _redact(url: str) -> str:
         return url
 
 
+#: pip package of each SQLAlchemy database driver, for the error when one is missing.
+DRIVER_PACKAGES = {"psycopg": "psycopg[binary]", "psycopg2": "psycopg2-binary",
+                   "pg8000": "pg8000", "asyncpg": "asyncpg", "mysqldb": "mysqlclient",
+                   "pymysql": "PyMySQL", "mysqlconnector": "mysql-connector-python",
+                   "oracledb": "oracledb", "pyodbc": "pyodbc"}
+
+
+def check_driver(url: str) -> None:
+    """Refuse a storage URL whose database driver is not installed, naming the package."""
+    try:
+        from sqlalchemy.engine import make_url
+
+        dialect = make_url(url).get_dialect()
+    except Exception as e:  # noqa: BLE001 (malformed URL or unknown database)
+        raise ConfigError(f"storage {_redact(url)}: {type(e).__name__}: {e}; allowed: "
+                          "sqlite:///FILE, postgresql+psycopg2://..., or another SQLAlchemy "
+                          "URL") from None
+    try:
+        dialect.import_dbapi()
+    except ImportError as e:
+        driver = dialect.driver
+        package = DRIVER_PACKAGES.get(driver, driver)
+        hint = (" (psycopg2 is what `pip install \".[test]\"` brings: use "
+                "postgresql+psycopg2://...)" if driver == "psycopg" else "")
+        raise ConfigError(f"storage {_redact(url)}: its database driver {driver!r} is not "
+                          f"installed ({e}); install it with `pip install {package}`"
+                          f"{hint}") from None
+
+
 def open_storage(url: str, heartbeat: int = 5) -> RDBStorage:
     """An RDB storage with heartbeats and retries of stale trials; one-line error if it fails."""
+    check_driver(url)
     kwargs: dict[str, Any] = {"pool_pre_ping": True}
     if url.startswith("sqlite:"):
         kwargs = {"connect_args": {"timeout": 60}}
@@ -656,6 +686,8 @@ def optimize(cfg: Config) -> dict[str, Any]:
     _check_config(cfg)
     task = _task(cfg)
     start = pr.load(cfg.params)
+    if start.defaulted and not cfg.quiet:
+        print(f"note: {start.defaulted_note()}", file=sys.stderr)
     conditions = cn.resolve(list(cfg.conditions))
     space = spc.load(cfg.space, conditions)
     if cfg.export:
