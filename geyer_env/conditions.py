@@ -226,7 +226,9 @@ CS_STRIDES = 9     # 2 x N_STRIDE_AVG: last stride times [s], ring
 CS_WORK = 15       # 2: device work since the start [J]
 CS_WORK_POS = 17   # 2: positive device work [J]
 CS_HEAD = 19       # hyper-reflex ring-buffer head
-N_CS = 20
+CS_EXO_CMD_ON = 20  # 1: the device applies the commanded torques below, not its profile
+CS_EXO_CMD = 21    # 2: commanded device torque per leg [N m], Geyer sign (the env's "exo" mode)
+N_CS = 23
 MAX_SEED = 2**53 - 1
 
 

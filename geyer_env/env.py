@@ -2,10 +2,19 @@
 
 ``gym.make("geyer_env/Walker-v0")`` (registered on ``import geyer_env``).
 
-Action
-    14 muscle stimulations S in [0.01, 1], order SOL, TA, GAS, VAS, HAM, GLU, HFL of the right
-    leg, then of the left leg. One environment step is one physics step (0.5 ms by default):
-    the reflex controller needs its 5/10/20 ms delays resolved at that rate.
+Action (``action_mode``)
+    ``"muscles"`` (default): 14 muscle stimulations S in [0.01, 1], order SOL, TA, GAS, VAS,
+    HAM, GLU, HFL of the right leg, then of the left leg.
+    ``"residual"``: 14 values in [-1, 1] added to the reflex controller's stimulation (which
+    runs inside the env), the sum clipped to [0.01, 1]; a zero action is the reflex walk, bit
+    for bit.
+    ``"exo"``: the torque command [N m, Geyer sign] of the device that a condition declares
+    (``conditions=["exo-ankle"]``), one per leg it is worn on (right first), bounded by the
+    declared peak: [0, peak] (a device assists in its declared direction only); the muscles
+    run on their reflexes.
+    ``frame_skip`` N: one env step is N physics steps with the action held (default 1, one
+    0.5 ms step; the reflex delays of 5/10/20 ms are resolved at the physics rate either way).
+    The reward is summed over the N steps.
 Observation
     62 floats, see :mod:`geyer_env.observation` (normalised muscle force, CE length and
     velocity; Geyer joint angles and rates; trunk pitch and rate; per-foot load and GRF in BW;
@@ -32,6 +41,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from geyer_env import conditions as cn
 from geyer_env import kernel as kn
 from geyer_env import observation as ob
 from geyer_env.controllers import params as pr
@@ -42,6 +52,13 @@ from geyer_env.fitness import HEAD_HEIGHT, Task
 from geyer_env.model import diverged, load_biped
 from geyer_env.pipeline import TIMER_CELL, no_stage_timers
 from geyer_env.simulation import Simulation
+
+#: The action modes and what their action is.
+ACTION_MODES = {
+    "muscles": "14 stimulations in [0.01, 1]",
+    "residual": "14 additions in [-1, 1] to the reflex stimulation",
+    "exo": "the device's torque command per leg it is worn on, within [0, peak] N m",
+}
 
 
 class WalkerEnv(gym.Env):
@@ -56,11 +73,18 @@ class WalkerEnv(gym.Env):
                  cutoffs: Cutoffs = OFF, conditions: object = None, seed: int = 0,
                  w_limit: float = 0.0, w_grf: float = 0.0, grf_max: float = 1.5,
                  effort: str = "force", w_head: float = 0.0,
-                 head_height: float = HEAD_HEIGHT) -> None:
+                 head_height: float = HEAD_HEIGHT, frame_skip: int = 1,
+                 action_mode: str = "muscles") -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
             raise ConfigError(f"max_episode_seconds = {max_episode_seconds} is outside (0, 3600]")
+        if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) \
+                or not 1 <= frame_skip <= 10000:
+            raise ConfigError(f"frame_skip = {frame_skip!r} must be an integer in [1, 10000]")
+        if action_mode not in ACTION_MODES:
+            raise ConfigError(f"action_mode = {action_mode!r} is not one of: "
+                              + ", ".join(ACTION_MODES))
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode = {render_mode!r}: only 'rgb_array' is supported")
         if not (16 <= width <= 1280 and 16 <= height <= 720):
@@ -81,8 +105,28 @@ class WalkerEnv(gym.Env):
                               f"time step ({self.sim.dt} s)")
         self._steps = 0
         self._needs_reset = True
-        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.sim.dt)))
-        self.action_space = gym.spaces.Box(0.01, 1.0, shape=(14,), dtype=np.float64)
+        self.frame_skip = int(frame_skip)
+        self.action_mode = action_mode
+        self.metadata = dict(self.metadata,
+                             render_fps=1.0 / (self.sim.dt * self.frame_skip))
+        self._exo_legs: tuple[int, ...] = ()
+        if action_mode == "muscles":
+            self.action_space = gym.spaces.Box(0.01, 1.0, shape=(14,), dtype=np.float64)
+        elif action_mode == "residual":
+            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(14,), dtype=np.float64)
+        else:
+            exo = self.sim.conditions.exo
+            if exo is None:
+                raise ConfigError("action_mode = 'exo' needs a device: give a condition with an "
+                                  "[exo] table, e.g. conditions=['exo-ankle']")
+            from geyer_env.conditions import SIDES
+
+            self._exo_legs = tuple(SIDES[exo["side"]])
+            peak = float(exo["peak_torque_Nm"])
+            lo, hi = min(0.0, peak), max(0.0, peak)
+            n = len(self._exo_legs)
+            self.action_space = gym.spaces.Box(np.full(n, lo), np.full(n, hi), dtype=np.float64)
+        self._residual_zero = np.zeros(14)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.SIZE,),
                                                 dtype=np.float64)
         self._task_vec = self.sim.task_vector()
@@ -128,6 +172,8 @@ class WalkerEnv(gym.Env):
             s.kcond = s.conditions.kernel(s.dt, seed)
         with no_stage_timers():
             self.sim.reset()
+        if self.action_mode == "exo":
+            self.sim.cst[cn.CS_EXO_CMD_ON] = 1.0
         self._steps = 0
         self._sense()
         self._needs_reset = False
@@ -137,32 +183,52 @@ class WalkerEnv(gym.Env):
         if self._needs_reset:
             raise ConfigError("call reset() before step()")
         a = np.asarray(action, dtype=np.float64)
-        if a.shape != (14,):
-            raise ConfigError(f"action must have shape (14,) (one stimulation per muscle), "
-                              f"got {a.shape}")
+        shape = self.action_space.shape
+        if a.shape != shape:
+            raise ConfigError(f"action must have shape {shape} ({ACTION_MODES[self.action_mode]}"
+                              f"), got {a.shape}")
         if not np.all(np.isfinite(a)):
-            raise ConfigError("action contains NaN or infinite stimulations; allowed: [0.01, 1]")
+            raise ConfigError(f"action contains NaN or infinite values; allowed: "
+                              f"[{self.action_space.low.min():g}, "
+                              f"{self.action_space.high.max():g}]")
         s, d, b = self.sim, self.sim.data, self.sim.biped
-        t = self._steps * s.dt
-        kn.act(s.obs, s.aux, s.moment, s.mus, s.mstate, np.ascontiguousarray(a), False, t, s.dt,
-               s.rp, s.ro, b.body_weight / b.hat_weight, b.body_weight, self._no_steps,
-               self._no_buf, self._no_gait, b.joint_inertia, s.limits,
-               bool(s.params.options["joint_limit_damping_cap"]), d.qfrc_applied, b.index,
-               self._task_vec, s.met, s.kcond.cmus, s.kcond.cdev, s.cst, s.hbuf,
-               d.xfrc_applied, True)
-        kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos, d.xfrc_applied,
-                         b.index)
-        reward = float(s.aux[kn.A_REWARD])
-        terms = (s.aux[kn.A_R_ALIVE], s.aux[kn.A_R_SPEED], s.aux[kn.A_R_EFFORT],
-                 s.aux[kn.A_R_GAIT])
-        kn.mj_untimed(kn.MJ_STEP2, s.model._address, d._address, TIMER_CELL)
-        self._steps += 1
-        self._sense()
-        if diverged(d):  # MuJoCo reset the state after NaN/huge values
-            s.aux[kn.A_DONE] = kn.FALL_REASONS.index("non_finite_state")
-        terminated = bool(s.aux[kn.A_DONE] != 0.0)
-        truncated = (not terminated) and self._steps >= self.max_steps
-        return s.obs.copy(), reward, terminated, truncated, self._info(terms)
+        if self.action_mode == "exo":
+            tau = np.clip(a, self.action_space.low, self.action_space.high)
+            for k, leg in enumerate(self._exo_legs):
+                s.cst[cn.CS_EXO_CMD + leg] = tau[k]
+            stim, reflex, residual = self._residual_zero, True, False
+        elif self.action_mode == "residual":
+            stim, reflex, residual = np.ascontiguousarray(a), True, True
+        else:
+            stim, reflex, residual = np.ascontiguousarray(a), False, False
+        if reflex:
+            dsteps, buf, gait = s.dsteps, s.buf, s.gait
+        else:
+            dsteps, buf, gait = self._no_steps, self._no_buf, self._no_gait
+        reward = 0.0
+        terms = np.zeros(4)
+        terminated = truncated = False
+        for _ in range(self.frame_skip):
+            t = self._steps * s.dt
+            kn.act(s.obs, s.aux, s.moment, s.mus, s.mstate, stim, reflex, t, s.dt,
+                   s.rp, s.ro, b.body_weight / b.hat_weight, b.body_weight, dsteps, buf, gait,
+                   b.joint_inertia, s.limits, bool(s.params.options["joint_limit_damping_cap"]),
+                   d.qfrc_applied, b.index, self._task_vec, s.met, s.kcond.cmus, s.kcond.cdev,
+                   s.cst, s.hbuf, d.xfrc_applied, True, residual)
+            kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos,
+                             d.xfrc_applied, b.index)
+            reward += float(s.aux[kn.A_REWARD])
+            terms += s.aux[[kn.A_R_ALIVE, kn.A_R_SPEED, kn.A_R_EFFORT, kn.A_R_GAIT]]
+            kn.mj_untimed(kn.MJ_STEP2, s.model._address, d._address, TIMER_CELL)
+            self._steps += 1
+            self._sense()
+            if diverged(d):  # MuJoCo reset the state after NaN/huge values
+                s.aux[kn.A_DONE] = kn.FALL_REASONS.index("non_finite_state")
+            terminated = bool(s.aux[kn.A_DONE] != 0.0)
+            truncated = (not terminated) and self._steps >= self.max_steps
+            if terminated or truncated:
+                break
+        return s.obs.copy(), reward, terminated, truncated, self._info(tuple(terms))
 
     def _info(self, reward_terms: tuple[float, ...]) -> dict[str, Any]:
         aux = self.sim.aux
@@ -181,6 +247,9 @@ class WalkerEnv(gym.Env):
             "forward_speed": float(aux[kn.A_HIP + 2]),
             "com_x": float(aux[kn.A_COM]),
             "stimulation": aux[kn.A_STIM:kn.A_STIM + 14].copy(),
+            "metabolic_rate_W": float(aux[kn.A_MET_UMB]),  # Umberger 2003, incl. basal
+            "device_torque_Nm": aux[kn.A_TAU_EXO:kn.A_TAU_EXO + 6].copy(),
+            "gait_phase_pct": aux[kn.A_PHASE:kn.A_PHASE + 2].copy(),
             "fall_reason": kn.FALL_REASONS[int(aux[kn.A_DONE])],
         }
 

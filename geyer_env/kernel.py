@@ -282,7 +282,8 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
     """Device torque (added to ``qfrc``) and pushes (``xfrc`` of the HAT) of this step.
 
     The device tracks each leg's heel strikes (load above 1 N after >= 50 ms without, from this
-    step's contact flag) and stride times; see geyer_env.conditions for the profile."""
+    step's contact flag) and stride times; see geyer_env.conditions for the profile. With
+    ``cst[CS_EXO_CMD_ON]`` set it applies ``cst[CS_EXO_CMD + leg]`` instead of the profile."""
     k = int(cst[cn.CS_STEP])
     if cdev[cn.CD_EXO] != 0.0:
         j = int(cdev[cn.CD_EXO_JOINT])
@@ -317,9 +318,11 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
                         stride += cst[cn.CS_STRIDES + navg * leg + q]
                     stride /= n
                 phase = 100.0 * (k - hs) * dt / stride
-                if cdev[cn.CD_EXO_R + leg] != 0.0:
+                if cdev[cn.CD_EXO_R + leg] != 0.0 and cst[cn.CS_EXO_CMD_ON] == 0.0:
                     tau = cdev[cn.CD_EXO_PEAK] * cn.exo_shape(
                         phase, cdev[cn.CD_EXO_TPEAK], cdev[cn.CD_EXO_RISE], cdev[cn.CD_EXO_FALL])
+            if cdev[cn.CD_EXO_R + leg] != 0.0 and cst[cn.CS_EXO_CMD_ON] != 0.0:
+                tau = cst[cn.CS_EXO_CMD + leg]  # commanded (env "exo" mode), from the start
             aux[A_PHASE + leg] = phase
             aux[A_TAU_EXO + 3 * leg + j] = tau
             sign = -1.0 if j == 1 else 1.0
@@ -346,7 +349,7 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
 @step_jit
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
         dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus, cdev,
-        cst, hbuf, xfrc, recorded) -> None:
+        cst, hbuf, xfrc, recorded, residual=False) -> None:
     """Apply torques, compute stimulations, metabolic rates (``met``: metabolics.muscle_table),
     advance muscle states, score the step.
 
@@ -354,6 +357,8 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     computed when ``recorded`` (a recorded row, the env), otherwise only the one that the
     effort term scores (none for a force or activation effort; the other is left NaN).
 
+    Stimulation: ``use_reflex`` False takes ``stim_in`` (clipped to [0.01, 1]); True runs the
+    reflexes and, with ``residual``, adds ``stim_in`` to their stimulation (clipped again).
     ``cmus``, ``cdev``, ``cst``, ``hbuf``: the conditions' arrays and state
     (geyer_env.conditions); ``xfrc``: MuJoCo's xfrc_applied (a push writes the HAT's row)."""
     for k in range(qfrc.shape[0]):
@@ -373,8 +378,12 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx)
 
     stim = aux[A_STIM:A_STIM + 14]
-    if use_reflex:
+    if use_reflex:  # the reflexes, plus ``stim_in`` as a residual (zeros: exactly the reflexes)
         reflex_step(obs, t, dt, rp, ro, bw_over_hat, bw, dsteps, buf, gait, stim)
+        if residual:
+            for i in range(14):
+                s = stim[i] + stim_in[i]
+                stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
         for leg in range(2):
             aux[A_STANCE + leg] = gait[G_STANCE + leg]
             aux[A_TRAILING + leg] = gait[G_TRAILING + leg]
