@@ -183,15 +183,15 @@ class Simulation:
             raise ConfigError(f"duration = {duration} s must be a positive number of seconds")
         if record_every < 1:
             raise ConfigError(f"record_every = {record_every} must be >= 1")
-        with no_stage_timers():
-            b, m, d = self.biped, self.model, self.data
+        b, m, d = self.biped, self.model, self.data
         n_total = int(round(duration / self.dt))
         n_rec = (n_total + record_every - 1) // record_every if record else 0
         row_bytes = 8 * ((len(self.columns) / record_every + 2) if record else 0.0)
         if log_applied:
             row_bytes += 8 * (m.nv + 6 * m.nbody)
         _check_recording(duration, self.dt, row_bytes, record_every)
-        self.reset()
+        with no_stage_timers():
+            self.reset()
         rec = np.zeros((n_rec, len(self.columns)))
         load_full = np.zeros((n_total if record else 0, 2))
         applied = np.zeros((n_total if log_applied else 0, m.nv + 6 * m.nbody))
