@@ -50,7 +50,7 @@ from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
 from geyer_env.fitness import HEAD_HEIGHT, Task
 from geyer_env.model import diverged, load_biped
-from geyer_env.pipeline import TIMER_CELL, no_stage_timers
+from geyer_env.pipeline import no_stage_timers
 from geyer_env.simulation import Simulation
 
 #: The action modes and what their action is.
@@ -149,7 +149,7 @@ class WalkerEnv(gym.Env):
 
     def _sense(self) -> None:
         s, d, b = self.sim, self.sim.data, self.sim.biped
-        kn.mj_untimed(kn.MJ_STEP1, s.model._address, d._address, TIMER_CELL)
+        mujoco.mj_step1(s.model, d)  # inside no_stage_timers (reset, step)
         kn.sense(d.qpos, d.qvel, d.qacc, d.sensordata, d.xpos, d.site_xpos, d.xipos, d.cvel,
                  d.subtree_com, s.model.body_mass, b.index, s.mus, s.geometry, s.l_mtu_ref,
                  s.mstate, b.body_weight, s.term, s.obs, s.aux, s.moment, self._lm, s.cp,
@@ -172,10 +172,10 @@ class WalkerEnv(gym.Env):
             s.kcond = s.conditions.kernel(s.dt, seed)
         with no_stage_timers():
             self.sim.reset()
-        if self.action_mode == "exo":
-            self.sim.cst[cn.CS_EXO_CMD_ON] = 1.0
-        self._steps = 0
-        self._sense()
+            if self.action_mode == "exo":
+                self.sim.cst[cn.CS_EXO_CMD_ON] = 1.0
+            self._steps = 0
+            self._sense()
         self._needs_reset = False
         return self.sim.obs.copy(), self._info(reward_terms=(0.0, 0.0, 0.0, 0.0))
 
@@ -191,7 +191,7 @@ class WalkerEnv(gym.Env):
             raise ConfigError(f"action contains NaN or infinite values; allowed: "
                               f"[{self.action_space.low.min():g}, "
                               f"{self.action_space.high.max():g}]")
-        s, d, b = self.sim, self.sim.data, self.sim.biped
+        s = self.sim
         if self.action_mode == "exo":
             tau = np.clip(a, self.action_space.low, self.action_space.high)
             for k, leg in enumerate(self._exo_legs):
@@ -205,9 +205,18 @@ class WalkerEnv(gym.Env):
             dsteps, buf, gait = s.dsteps, s.buf, s.gait
         else:
             dsteps, buf, gait = self._no_steps, self._no_buf, self._no_gait
+        with no_stage_timers():  # geyer_env.pipeline: no clock reads per stage
+            return self._advance(stim, reflex, residual, dsteps, buf, gait)
+
+    def _advance(self, stim: np.ndarray, reflex: bool, residual: bool, dsteps: np.ndarray,
+                 buf: np.ndarray, gait: np.ndarray
+                 ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """``frame_skip`` physics steps with this stimulation input (see :meth:`step`)."""
+        s, d, b = self.sim, self.sim.data, self.sim.biped
         reward = 0.0
-        terms = np.zeros(4)
+        terms = [0.0, 0.0, 0.0, 0.0]
         terminated = truncated = False
+        aux = s.aux
         for _ in range(self.frame_skip):
             t = self._steps * s.dt
             kn.act(s.obs, s.aux, s.moment, s.mus, s.mstate, stim, reflex, t, s.dt,
@@ -217,9 +226,12 @@ class WalkerEnv(gym.Env):
                    s.cst, s.hbuf, d.xfrc_applied, True, residual)
             kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos,
                              d.xfrc_applied, b.index)
-            reward += float(s.aux[kn.A_REWARD])
-            terms += s.aux[[kn.A_R_ALIVE, kn.A_R_SPEED, kn.A_R_EFFORT, kn.A_R_GAIT]]
-            kn.mj_untimed(kn.MJ_STEP2, s.model._address, d._address, TIMER_CELL)
+            reward += float(aux[kn.A_REWARD])
+            terms[0] += aux[kn.A_R_ALIVE]
+            terms[1] += aux[kn.A_R_SPEED]
+            terms[2] += aux[kn.A_R_EFFORT]
+            terms[3] += aux[kn.A_R_GAIT]
+            mujoco.mj_step2(s.model, d)
             self._steps += 1
             self._sense()
             if diverged(d):  # MuJoCo reset the state after NaN/huge values

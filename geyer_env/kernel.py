@@ -517,16 +517,6 @@ MJ_STEP2 = _MjFunction("mj_step2")
 MJ_STEP = _MjFunction("mj_step")
 
 
-@step_jit
-def mj_untimed(fn, m_ptr, d_ptr, timer) -> None:
-    """Call MuJoCo's ``fn(m, d)`` with its stage timers off: ``timer`` is
-    ``pipeline.TIMER_CELL``, cleared for the call and restored after (the GIL is held)."""
-    saved = timer[0]
-    timer[0] = 0
-    fn(m_ptr, d_ptr)
-    timer[0] = saved
-
-
 def new_scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Work arrays of :func:`run_steps` (compiled code allocates nothing): no stimulation
     input (14), one leg's MTU lengths (7), Geyer contact point x, vx, Fx, Fz (4, 4)."""

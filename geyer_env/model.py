@@ -113,13 +113,14 @@ def load_biped(timestep: float | None = None, xml: str | None = None,
                  hat_weight=hat_mass * g, joint_inertia=inertia, contact_radius=radius)
 
 
-_INSTABILITY = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                mujoco.mjtWarning.mjWARN_BADQACC)
+_INSTABILITY = np.array([int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
+                                           mujoco.mjtWarning.mjWARN_BADQVEL,
+                                           mujoco.mjtWarning.mjWARN_BADQACC)])
 
 
 def diverged(data: mujoco.MjData) -> bool:
     """True if MuJoCo met NaN/huge values since the last reset (it then resets the state)."""
-    return any(data.warning[int(w)].number > 0 for w in _INSTABILITY)
+    return bool(data.warning.number[_INSTABILITY].any())
 
 
 def geyer_to_q(phi: np.ndarray) -> np.ndarray:

@@ -106,8 +106,8 @@ def check_model(m: mujoco.MjModel, source: str = "assets/biped.xml") -> None:
 
 # ---- stage timers ------------------------------------------------------------------------------
 _TIMER = ctypes.c_void_p.in_dll(LIBMUJOCO, "mjcb_time")
-#: The ``mjcb_time`` pointer as a one-element int64 array (an alias, not a copy), for compiled
-#: code that steps once per call (kernel.mj_untimed, the Gymnasium env).
+#: The ``mjcb_time`` pointer as a one-element int64 array (an alias, not a copy): the bench
+#: sets it per path (the stock model's replay runs with the timers, as MuJoCo does by default).
 TIMER_CELL = np.frombuffer((ctypes.c_int64 * 1).from_address(ctypes.addressof(_TIMER)),
                            dtype=np.int64)
 
