@@ -585,3 +585,17 @@ def test_the_experiments_data_files_load_as_declared() -> None:
     i_ta = [7 * leg + 1 for leg in range(2)]  # TA of both legs, nothing else
     assert np.flatnonzero(cmus[cn.CM_KV]).tolist() == i_ta
     assert (cmus[cn.CM_KV, i_ta] == 2.0).all() and (cmus[cn.CM_TONE] == 0.0).all()
+
+
+def test_exo_rl_experiment_short(tmp_path: Path) -> None:
+    """The env's exo mode driven by CMA-ES: a short run writes its record, and every
+    controller it reports walks with a finite cost of transport."""
+    r = run("exo_rl.py", "--generations", "1", "--popsize", "2", "--episode", "3",
+            "--settle", "1.5", "--out", str(tmp_path / "x"), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "x" / "exo_rl.json").read_text())
+    for key in ("no_assistance", "declared_profile", "trained"):
+        assert not res[key]["fell"] and 1.0 < res[key]["cot_J_per_kg_m"] < 20.0, key
+    assert len(res["weights"]) == 6 and len(res["history"]) == 1
+    assert res["settings"]["conditions"] == ["aged", "exo-ankle"] and "mujoco" in res["versions"]
+    assert "trained by CMA-ES" in r.stdout
