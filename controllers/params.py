@@ -331,13 +331,13 @@ def load(name_or_path: str | Path) -> ReflexParams:
     from geyer_env.tomlfiles import read
 
     data, path = read(name_or_path, params_dir(), "parameter set")
+    p = from_mapping(data, name=path.stem, source=str(path))  # unknown tables first
     missing = tuple(t for t in ("reflex", "options") if t not in data)
     if len(missing) == 2:
         raise ConfigError(f"{path}: no [reflex] or [options] table, so nothing to apply; "
                           "allowed: a [reflex] table (gains not named keep Table I's values) "
                           "and/or an [options] table (options not named keep their defaults)")
-    return dataclasses.replace(from_mapping(data, name=path.stem, source=str(path)),
-                               defaulted=missing)
+    return dataclasses.replace(p, defaulted=missing)
 
 
 def table1() -> ReflexParams:
