@@ -42,7 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from power_distribution import PEAKS, reference_files  # noqa: E402
 from young_power_survey import spearman  # noqa: E402
 
-#: Adults' reference files (shared/reference/schreiber2019), the young participants only.
+#: Adults' reference files (packaged reference data, schreiber2019/), the young participants.
 ADULTS = {"adults, self-selected": "tidy_C4_self_selected_age_le35.csv",
           "adults, fast": "tidy_C5_fast_age_le35.csv"}
 #: (key, label, format) of the quantities, in table order.

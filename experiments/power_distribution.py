@@ -10,7 +10,7 @@ MODEL/cycles.csv for the models young, aged-1.0 and aged-1.3. From the pooled me
 Winter's bursts: H1, hip extensor power in loading response and mid-stance (0-30 % of the
 cycle); H3, hip flexor pull-off in pre- and initial swing (40-75 %); A2, ankle push-off
 (40-70 %); and the largest knee power generation anywhere in the cycle. The same peaks of the
-human reference (``shared/reference/schreiber2019``: all 18 adults, self-selected speed
+human reference (``the packaged reference data, schreiber2019/``: all 18 adults, self-selected speed
 1.10 m/s and fast 1.54 m/s) head the table. Below it, for each aged model, the number of studies
 in which the aged model's peak is larger than its young model's, next to the direction older
 adults show: at the same speed (1.48 m/s) 279 % more positive hip work, 39 % less at the knee
@@ -33,7 +33,7 @@ AGED = MODELS[1:]
 #: peak name -> (variable, first %, last % of the gait cycle, inclusive)
 PEAKS = {"H1": ("hip_power_W_per_kg", 0, 30), "H3": ("hip_power_W_per_kg", 40, 75),
          "K_gen": ("knee_power_W_per_kg", 0, 100), "A2": ("ankle_power_W_per_kg", 40, 70)}
-#: human reference files (shared/reference/schreiber2019) and their mean speeds [m/s]
+#: human reference files (the packaged reference data, schreiber2019/) and their mean speeds [m/s]
 HUMAN = {"humans, self-selected (1.10 m/s)": "tidy_C4_self_selected.csv",
          "humans, fast (1.54 m/s)": "tidy_C5_fast.csv"}
 
@@ -67,8 +67,8 @@ def peaks(curves: dict[str, list[float]]) -> dict[str, dict[str, float]]:
 
 
 def reference_files(files: dict[str, str], root: Path | None = None) -> dict[str, Path]:
-    """The files of ``files`` (label: name in shared/reference/schreiber2019) that exist (none
-    if the reference folder is absent)."""
+    """The files of ``files`` (label: name in the reference data's schreiber2019/) that exist
+    (none if the reference folder is absent)."""
     if root is None:
         from geyer_env.analysis.reference import default_root
 

@@ -24,7 +24,6 @@ from geyer_env.errors import ConfigError
 
 REPO = Path(__file__).resolve().parent.parent
 REF_ROOT = rf.default_root()
-needs_reference = pytest.mark.skipif(REF_ROOT is None, reason="no shared/reference folder")
 
 
 def simulate(out: Path, *extra: str) -> Path:
@@ -281,7 +280,6 @@ def test_23_peak_metrics(analysed: dict):
         assert p[k]["value"] > 0  # magnitudes
 
 
-@needs_reference
 def test_reference_comparison_picks_the_nearest_speed_and_scores_curves(analysed: dict):
     ref = analysed["reference"]
     assert ref["condition"]["condition"] == "C5"  # 1.37 m/s: nearer 1.54 (C5) than 1.10 (C4)
@@ -330,7 +328,6 @@ def test_figures_and_report_are_written(walk: Path, analysed: dict):
 
 # ---- compare -----------------------------------------------------------------------------------
 
-@needs_reference
 def test_compare_json_on_two_runs(walk: Path, variant: Path, analysed: dict, capsys,
                                   tmp_path: Path):
     assert main(["compare", str(walk), str(variant), "--json", "--out", str(tmp_path)]) == 0

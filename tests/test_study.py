@@ -11,12 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from geyer_env.analysis import reference as rf
-
 REPO = Path(__file__).resolve().parent.parent
 EXP = REPO / "experiments"
 # the study compares against the human reference data of shared/ (beside the checkout in CI)
-pytestmark = pytest.mark.skipif(rf.default_root() is None, reason="no shared/reference folder")
 
 
 def test_study_notebook_short(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -35,8 +35,8 @@ def add_subcommands(sub) -> None:
                        "figures and report.html of a run directory")
     a.add_argument("run_dir", metavar="RUN_DIR", help="folder written by geyer-gait simulate")
     a.add_argument("--reference", default=None, metavar="DIR_OR_FILE",
-                   help="tidy reference CSV, or a folder (default: shared/reference, the "
-                   "schreiber2019 condition nearest in speed)")
+                   help="tidy reference CSV, or a folder (default: the packaged reference "
+                   "data, the schreiber2019 condition nearest in speed)")
     a.add_argument("--skip-strides", type=_skip, default=3,
                    help="strides of each leg dropped at the start (default 3)")
     a.add_argument("--no-figures", action="store_true", help="skip the PNG figures and report")
@@ -48,7 +48,7 @@ def add_subcommands(sub) -> None:
     c.add_argument("--json", action="store_true", help="print the trend table as JSON")
     c.add_argument("--reference", default=None, metavar="DIR",
                    help="reference folder holding aging/boyer2017_trends.csv "
-                   "(default: shared/reference)")
+                   "(default: the packaged reference data)")
     c.add_argument("--skip-strides", type=_skip, default=3,
                    help="strides of each leg dropped at the start (default 3)")
     c.add_argument("--out", default=None, help="folder of the overlay figures and trends.json "

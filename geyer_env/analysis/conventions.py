@@ -2,7 +2,7 @@
 
 Geyer's internal angles (rad; spec 0.4 and 7.3) and torques (positive = increasing the Geyer
 angle: ankle plantarflexion, knee extension, hip extension) are converted to the sign
-conventions of the human reference data (``shared/reference/README.md``):
+conventions of the human reference data (``geyer_env/reference/PROVENANCE.md``):
 
 ===============================  ================================================  ==========
 clinical variable                from the model                                    unit

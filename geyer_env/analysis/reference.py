@@ -1,9 +1,11 @@
 """Human reference data: tidy curves, condition choice, EMG on/off windows, ageing trends, scores.
 
-The reference folder is ``shared/reference`` (see its README): ``schreiber2019/`` tidy curves
-(``gait_cycle_pct, variable, mean, sd[, n_subjects]``, 101 points, 0 % = foot strike),
-``emg_timing/emg_normalActivation.json`` on/off windows and ``aging/boyer2017_trends.csv``.
-It is found at ``$GEYER_REFERENCE_DIR``, else ``shared/reference`` in or beside the checkout.
+The reference folder ships inside the package (``geyer_env/reference``, sources and licences in
+its PROVENANCE.md): ``schreiber2019/`` tidy curves (``gait_cycle_pct, variable, mean,
+sd[, n_subjects]``, 101 points, 0 % = foot strike), ``emg_timing/emg_normalActivation.json``
+on/off windows, ``aging/boyer2017_trends.csv`` and ``aging/thelen2003_aging.csv``.
+``$GEYER_REFERENCE_DIR`` (or a command's ``--reference``) points to another folder of the same
+layout instead.
 
 Scores of a model curve against a reference curve (``score_curves``), over the 101 points:
 RMS error, Pearson correlation and the % of points inside mean +- 1 SD. Trunk lean is scored
@@ -56,17 +58,16 @@ def known_variables() -> set[str]:
     return set(cv.all_variables()) | set(KNOWN_EXTRA)
 
 
-def default_root() -> Path | None:
-    """The reference folder, or None if there is none."""
+#: The reference data shipped with the package.
+PACKAGED_ROOT = PACKAGE_DIR / "reference"
+
+
+def default_root() -> Path:
+    """The reference folder: ``$GEYER_REFERENCE_DIR`` if set, else the packaged data."""
     env = os.environ.get("GEYER_REFERENCE_DIR")
     if env:
         return Path(env)
-    repo = PACKAGE_DIR.parent
-    for cand in (repo / "shared" / "reference", repo.parent / "shared" / "reference",
-                 Path.cwd() / "shared" / "reference", Path.cwd().parent / "shared" / "reference"):
-        if cand.is_dir():
-            return cand
-    return None
+    return PACKAGED_ROOT
 
 
 @dataclass

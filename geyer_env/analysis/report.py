@@ -34,7 +34,7 @@ from geyer_env.analysis.cycles import (
 )
 
 CONVENTIONS = (
-    "clinical signs of shared/reference: hip flexion = 180 deg - phi_hip (thigh vs HAT), thigh "
+    "clinical signs of the reference data: hip flexion = 180 deg - phi_hip (thigh vs HAT), thigh "
     "inclination = hip flexion - trunk pitch, knee flexion = 180 deg - phi_knee, ankle "
     "dorsiflexion = 90 deg - phi_ankle; moments = applied joint torque (muscles + soft limits, "
     "no inverse dynamics needed), hip/knee extension and ankle plantarflexion positive; power = "
