@@ -51,19 +51,18 @@ def episode(weights: np.ndarray | None, seconds: float, settle: float,
             profile: bool = False) -> dict:
     """Walk one episode; ``weights`` None: no assistance; ``profile``: the declared exo-ankle
     profile (the device in its own mode, muscles-only env action = the reflexes)."""
-    if profile:
-        env = WalkerEnv(PARAMS, max_episode_seconds=seconds, conditions=list(CONDITIONS),
-                        frame_skip=FRAME_SKIP, action_mode="residual")
-        act = lambda info: np.zeros(14)  # noqa: E731
-    else:
-        env = WalkerEnv(PARAMS, max_episode_seconds=seconds, conditions=list(CONDITIONS),
-                        frame_skip=FRAME_SKIP, action_mode="exo")
-        peak = env.action_space.high
+    mode = "residual" if profile else "exo"  # residual with zeros: the reflexes, profile on
+    env = WalkerEnv(PARAMS, max_episode_seconds=seconds, conditions=list(CONDITIONS),
+                    frame_skip=FRAME_SKIP, action_mode=mode)
+    peak = env.action_space.high
 
-        def act(info: dict) -> np.ndarray:
-            if weights is None:
-                return np.zeros(2)
-            return peak * np.array([assistance(weights, p) for p in info["gait_phase_pct"]])
+    def act(info: dict) -> np.ndarray:
+        if profile:
+            return np.zeros(14)
+        if weights is None:
+            return np.zeros(2)
+        return peak * np.array([assistance(weights, p) for p in info["gait_phase_pct"]])
+
     _, info = env.reset()
     info = dict(info, gait_phase_pct=np.full(2, -1.0), metabolic_rate_W=math.nan)
     mass = env.sim.biped.body_mass

@@ -91,21 +91,33 @@ def _set_state(m: mujoco.MjModel, d: mujoco.MjData, s: np.ndarray) -> None:
     mujoco.mj_setState(m, d, s, int(mujoco.mjtState.mjSTATE_INTEGRATION))
 
 
-def walking_statistics(m: mujoco.MjModel, start: np.ndarray, applied: np.ndarray) -> dict:
-    """Mean contacts and solver iterations per step of the replayed walk (not timed)."""
+def step_statistics(m: mujoco.MjModel, n: int,
+                    before_step: Callable[[int, mujoco.MjData], None]) -> dict:
+    """Mean contacts and solver iterations over ``n`` steps of ``m`` (not timed);
+    ``before_step(k, d)`` sets up step ``k`` (the replayed forces, or a restart)."""
     d = mujoco.MjData(m)
-    _set_state(m, d, start)
-    ncon = np.empty(len(applied))
-    niter = np.empty(len(applied))
-    nv = m.nv
-    for k, row in enumerate(applied):
-        d.qfrc_applied[:] = row[:nv]
-        d.xfrc_applied[:] = row[nv:].reshape(-1, 6)
+    ncon = np.empty(n)
+    niter = np.empty(n)
+    for k in range(n):
+        before_step(k, d)
         mujoco.mj_step(m, d)
         ncon[k] = d.ncon
         niter[k] = d.solver_niter[0]
     return {"mean_contacts": float(ncon.mean()), "steps_without_contact": float(np.mean(ncon == 0)),
             "mean_solver_iterations": float(niter.mean())}
+
+
+def walking_statistics(m: mujoco.MjModel, start: np.ndarray, applied: np.ndarray) -> dict:
+    """:func:`step_statistics` of the replayed walk."""
+    nv = m.nv
+
+    def replayed(k: int, d: mujoco.MjData) -> None:
+        if k == 0:
+            _set_state(m, d, start)
+        d.qfrc_applied[:] = applied[k, :nv]
+        d.xfrc_applied[:] = applied[k, nv:].reshape(-1, 6)
+
+    return step_statistics(m, len(applied), replayed)
 
 
 def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
@@ -223,17 +235,13 @@ def measure(duration: float = 5.0, repeats: int = 5, params: str = "default",
 
 
 def _passive_statistics(sim: Simulation, m: mujoco.MjModel, n: int, chunk: int) -> dict:
-    d = mujoco.MjData(m)
-    ncon = np.empty(n)
-    niter = np.empty(n)
-    for k in range(n):
+    """:func:`step_statistics` of the passive biped restarted every ``chunk`` steps."""
+
+    def restarted(k: int, d: mujoco.MjData) -> None:
         if k % chunk == 0:
             initial_state(sim.biped, d)
-        mujoco.mj_step(m, d)
-        ncon[k] = d.ncon
-        niter[k] = d.solver_niter[0]
-    return {"mean_contacts": float(ncon.mean()), "steps_without_contact": float(np.mean(ncon == 0)),
-            "mean_solver_iterations": float(niter.mean())}
+
+    return step_statistics(m, n, restarted)
 
 
 def format_table(r: dict) -> str:

@@ -126,7 +126,7 @@ class WalkerEnv(gym.Env):
             lo, hi = min(0.0, peak), max(0.0, peak)
             n = len(self._exo_legs)
             self.action_space = gym.spaces.Box(np.full(n, lo), np.full(n, hi), dtype=np.float64)
-        self._residual_zero = np.zeros(14)
+        self._no_residual = np.zeros(14)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.SIZE,),
                                                 dtype=np.float64)
         self._task_vec = self.sim.task_vector()
@@ -196,7 +196,7 @@ class WalkerEnv(gym.Env):
             tau = np.clip(a, self.action_space.low, self.action_space.high)
             for k, leg in enumerate(self._exo_legs):
                 s.cst[cn.CS_EXO_CMD + leg] = tau[k]
-            stim, reflex, residual = self._residual_zero, True, False
+            stim, reflex, residual = self._no_residual, True, False
         elif self.action_mode == "residual":
             stim, reflex, residual = np.ascontiguousarray(a), True, True
         else:

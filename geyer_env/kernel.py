@@ -287,6 +287,7 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
     k = int(cst[cn.CS_STEP])
     if cdev[cn.CD_EXO] != 0.0:
         j = int(cdev[cn.CD_EXO_JOINT])
+        commanded = cst[cn.CS_EXO_CMD_ON] != 0.0
         navg = cn.N_STRIDE_AVG
         for leg in range(2):
             c = aux[A_CONTACT + leg]
@@ -306,6 +307,7 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
                     cst[cn.CS_HS + leg] = k
             cst[cn.CS_PREV + leg] = c
             tau = 0.0
+            worn = cdev[cn.CD_EXO_R + leg] != 0.0
             phase = -1.0
             hs = cst[cn.CS_HS + leg]
             if hs >= 0.0:
@@ -318,11 +320,11 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
                         stride += cst[cn.CS_STRIDES + navg * leg + q]
                     stride /= n
                 phase = 100.0 * (k - hs) * dt / stride
-                if cdev[cn.CD_EXO_R + leg] != 0.0 and cst[cn.CS_EXO_CMD_ON] == 0.0:
+                if worn and not commanded:
                     tau = cdev[cn.CD_EXO_PEAK] * cn.exo_shape(
                         phase, cdev[cn.CD_EXO_TPEAK], cdev[cn.CD_EXO_RISE], cdev[cn.CD_EXO_FALL])
-            if cdev[cn.CD_EXO_R + leg] != 0.0 and cst[cn.CS_EXO_CMD_ON] != 0.0:
-                tau = cst[cn.CS_EXO_CMD + leg]  # commanded (env "exo" mode), from the start
+            if worn and commanded:
+                tau = cst[cn.CS_EXO_CMD + leg]  # the env's "exo" mode, from the start
             aux[A_PHASE + leg] = phase
             aux[A_TAU_EXO + 3 * leg + j] = tau
             sign = -1.0 if j == 1 else 1.0
