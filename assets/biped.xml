@@ -2,7 +2,7 @@
   Planar Geyer & Herr (2010) biped: head-arms-trunk (HAT) and two legs of thigh, shank and foot.
 
   Segment lengths, masses, inertias and COM positions: GH10 / Geyer's NMS_Model_MechInit
-  (see README "Model"). World axes: x forward, y to the left, z up. Every hinge turns about +y, so
+  (see docs/model.md). World axes: x forward, y to the left, z up. Every hinge turns about +y, so
   a positive joint angle q turns the distal segment backward (hip extension, knee flexion) and the
   foot toe-down (plantarflexion). Geyer's internal angles are derived from q once, in
   geyer_env/model.py: phi_hip = pi + q_hip, phi_knee = pi - q_knee, phi_ankle = pi/2 + q_ankle.
@@ -41,7 +41,7 @@
     <default class="foot_floor">
       <!-- The contact in effect, written once. condim 3: normal force plus friction in the
            plane; friction 0.9 = Geyer's mu_stick. solref (time constant 0.03 s, damping ratio
-           1) calibrated to GH10's static deflection; see README "Model" (Contact) and
+           1) calibrated to GH10's static deflection; see docs/model.md (Contact) and
            tests/test_physics.py. Until 2026-12 the spheres declared solref 0.04, which MuJoCo
            mixed with the floor's default 0.02 into the 0.03 that was simulated all along. -->
       <pair condim="3" friction="0.9 0.9 0.005 0.0001 0.0001" solref="0.03 1"

@@ -2,7 +2,7 @@
 
 Runs ``gh2010`` once with the default options and once per alternative, and prints one line
 per run: whether it fell (and when), steady-state speed, cadence, peak vertical GRF and mean
-trunk pitch. This produced the option table of the README.
+trunk pitch. This produced the option table of docs/model.md.
 
     python experiments/option_sensitivity.py [--duration 30] [--json out.json]
 """

@@ -20,7 +20,7 @@ ANKLE_X    2           ankle position ahead of the hip (right, left)            
 
 Muscle order: SOL, TA, GAS, VAS, HAM, GLU, HFL of the right leg, then of the left leg.
 The ground forces are those of the previous time step (the contact solve of step k is known only
-after step k); see the README on sensor timing.
+after step k); see docs/model.md on sensor timing.
 """
 
 from __future__ import annotations

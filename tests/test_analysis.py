@@ -270,7 +270,7 @@ def test_23_peak_metrics(analysed: dict):
     assert len(p) == 23 == len(PEAK_DEFS)
     assert p["hip_range_of_motion"]["value"] == pytest.approx(
         p["hip_peak_flexion"]["value"] + p["hip_peak_extension"]["value"])
-    assert 70 < p["knee_peak_flexion_swing"]["value"] < 100  # README: 91 deg
+    assert 70 < p["knee_peak_flexion_swing"]["value"] < 100  # docs/model.md: 91 deg
     assert p["knee_peak_flexion_swing"]["at_pct"] > analysed["stance_pct"]
     assert p["ankle_plantarflexion_moment_peak"]["value_per_kg"] == pytest.approx(
         p["ankle_plantarflexion_moment_peak"]["value"] / 80.0)

@@ -1,6 +1,6 @@
 """Walking with the reflex controller: gait, contact calibration, and the UNCONFIRMED options.
 
-The option tests pin the findings recorded in the README: with Table I values the model walks
+The option tests pin the findings recorded in docs/model.md: with Table I values the model walks
 only with the chosen readings (unrectified swing HFL length terms, the robust trailing-leg rule,
 the '+' k_lean sign), and the alternatives make it fall.
 """
