@@ -16,7 +16,6 @@ from geyer_env.cliargs import (  # noqa: E402 (after MUJOCO_GL)
     gait_measure_kwargs,
     positive,
 )
-from geyer_env.fitness import EFFORTS  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,8 +52,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--condition", action="append", default=None, metavar="NAME|FILE",
                    help="apply a condition (shipped name such as aged, exo-ankle, or a TOML "
                         "file); repeat to combine")
-    s.add_argument("--effort", choices=EFFORTS, default="force",
-                   help="effort term of the fitness (default force)")
     add_gait_measure_args(s)
     s.add_argument("--contact", choices=("mujoco", "geyer"), default="mujoco",
                    help="ground contact: MuJoCo's soft contact (default) or Geyer's own law "
@@ -99,11 +96,16 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--export", default=None, help="write the best parameters to this TOML file")
     o.add_argument("--heartbeat", type=int, default=5,
                    help="heartbeat interval of running trials [s] (grace period 3x; default 5)")
-    o.add_argument("--effort", choices=EFFORTS, default="force",
-                   help="effort term of the fitness: the thesis' muscle-force sum (default), "
-                        "a metabolic model, Umberger 2003 / Wang 2012, as cost of transport, or "
-                        "the mean squared / cubed muscle activation")
     add_gait_measure_args(o)
+    o.add_argument("--sigma0", type=positive("--sigma0"), default=None, metavar="F",
+                   help="CMA-ES' initial step size as a fraction of each parameter's range "
+                        "(default: Optuna's 1/6)")
+    o.add_argument("--converge-window", type=int, default=None, metavar="N",
+                   help="stop before --trials once the best fitness rose by less than "
+                        "--converge-tol over the last N complete trials (default: off)")
+    o.add_argument("--converge-tol", type=positive("--converge-tol"), default=0.01,
+                   metavar="F", help="fitness points of the --converge-window rule "
+                   "(default 0.01)")
     o.add_argument("--no-cutoffs", action="store_true",
                    help="run every trial to the end (default: the thesis' early cut-offs: "
                         "posture, hip window, foot angles, behind the best trial)")
@@ -138,7 +140,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if overrides:
         params = params.with_values(**overrides)
     conditions = cn.resolve(args.condition)
-    task = Task(target_speed=args.target_speed, duration=args.duration, effort=args.effort,
+    task = Task(target_speed=args.target_speed, duration=args.duration,
                 **gait_measure_kwargs(args))
     sim = Simulation(params, timestep=args.timestep, task=task, contact=args.contact,
                      conditions=conditions, seed=args.seed)
@@ -180,8 +182,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "duration_requested_s": args.duration,
         "timestep_s": dt,
         "contact": args.contact,
-        "effort": args.effort,
+        "objective": task.objective,
+        "effort": task.effort,
         "gait_measures": task.gait_measure_record(),
+        "fitness_weights": task.weights(),
+        # the fitness' terms summed over the walk (fitness points; fitness = alive - the rest)
+        "fitness_terms": res.terms,
         "target_speed_m_s": args.target_speed,
         "record_hz": 1.0 / (every * dt),
         "model_version": MODEL_VERSION,
@@ -237,7 +243,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                             target_speed=args.target_speed, duration=args.duration,
                             params=args.params, space=args.space, seed=args.seed,
                             export=args.export, heartbeat=args.heartbeat, quiet=args.quiet,
-                            cutoffs=not args.no_cutoffs, effort=args.effort,
+                            cutoffs=not args.no_cutoffs, sigma0=args.sigma0,
+                            converge_window=args.converge_window,
+                            converge_tol=args.converge_tol,
                             conditions=tuple(args.condition or ()),
                             **gait_measure_kwargs(args)))
     except KeyboardInterrupt:
@@ -249,7 +257,9 @@ def cmd_optimize(args: argparse.Namespace) -> int:
           f"fitness {best}; storage {r['storage']}"
           + (f"; best parameters in {r['export']}" if "export" in r else "")
           + (f", best conditions in {', '.join(r['export_conditions'])}"
-             if "export_conditions" in r else ""))
+             if "export_conditions" in r else "")
+          + (f"; converged: best rose {r['converged']['gain_over_window']:.4g} over the last "
+             f"{r['converged']['window']} complete trials" if r.get("converged") else ""))
     return 0
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from geyer_env.fitness import HEAD_HEIGHT
+from geyer_env.fitness import EFFORTS, HEAD_HEIGHT
 
 
 def positive(name: str):
@@ -24,26 +24,46 @@ def positive(name: str):
 
 
 def add_gait_measure_args(p: argparse.ArgumentParser) -> None:
-    """--limit-penalty, --grf-penalty, --grf-max, --head-penalty, --head-height: the optional
-    gait measures of the fitness
-    (geyer_env.fitness), off by default."""
-    p.add_argument("--limit-penalty", type=float, default=0.0, metavar="W",
+    """--objective and the flags that override its weights: --effort, --limit-penalty,
+    --ankle-limit-penalty, --grf-penalty, --grf-max, --head-penalty, --head-height,
+    --activation-penalty (geyer_env.fitness). A flag left out takes the objective's value."""
+    p.add_argument("--objective", default="thesis", metavar="NAME|FILE",
+                   help="the fitness' weights: 'thesis' (default: time alive, target speed, "
+                        "the thesis' muscle-force effort), 'gait' (the predictive gait "
+                        "objective: Wang 2012 cost of transport, knee and ankle limit moments, "
+                        "GRF above 1.5 BW, head acceleration, cubed activation; sources in "
+                        "controllers/objectives/gait.toml) or an objective TOML file")
+    p.add_argument("--effort", choices=EFFORTS, default=None,
+                   help="effort term of the fitness (default: the objective's; thesis: force): "
+                        "the thesis' muscle-force sum, a metabolic model, Umberger 2003 / Wang "
+                        "2012, as cost of transport, or the mean squared / cubed activation")
+    p.add_argument("--limit-penalty", type=float, default=None, metavar="W",
                    help="weight of the knee-limit measure: mean soft-limit moment of the knees "
-                        "in body-weight-metres (SCONE's DofLimits on the knee; default 0: off)")
-    p.add_argument("--grf-penalty", type=float, default=0.0, metavar="W",
+                        "in body-weight-metres (SCONE's DofLimits on the knee; default: the "
+                        "objective's, thesis 0: off)")
+    p.add_argument("--ankle-limit-penalty", type=float, default=None, metavar="W",
+                   help="weight of the ankle-limit measure, as --limit-penalty at the ankles "
+                        "(default: the objective's, thesis 0: off)")
+    p.add_argument("--grf-penalty", type=float, default=None, metavar="W",
                    help="weight of the vertical ground reaction force above --grf-max (SCONE's "
-                        "ReactionForceMeasure; default 0: off)")
-    p.add_argument("--grf-max", type=float, default=1.5, metavar="BW",
-                   help="GRF threshold of --grf-penalty in body weights (default 1.5)")
-    p.add_argument("--head-penalty", type=float, default=0.0, metavar="W",
+                        "ReactionForceMeasure; default: the objective's, thesis 0: off)")
+    p.add_argument("--grf-max", type=float, default=None, metavar="BW",
+                   help="GRF threshold of --grf-penalty in body weights (default: the "
+                        "objective's, 1.5)")
+    p.add_argument("--head-penalty", type=float, default=None, metavar="W",
                    help="weight of the head's acceleration in g (the head-stability criterion "
-                        "of Veerkamp et al. 2021; default 0: off)")
-    p.add_argument("--head-height", type=float, default=HEAD_HEIGHT, metavar="M",
+                        "of Veerkamp et al. 2021; default: the objective's, thesis 0: off)")
+    p.add_argument("--head-height", type=float, default=None, metavar="M",
                    help="height of the head point above the hip along the trunk [m], in [0, 0.8]"
-                        f" (default {HEAD_HEIGHT:g})")
+                        f" (default: the objective's, {HEAD_HEIGHT:g})")
+    p.add_argument("--activation-penalty", type=float, default=None, metavar="W",
+                   help="weight of the mean cubed muscle activation (Veerkamp et al. 2021's "
+                        "muscle activity; default: the objective's, thesis 0: off)")
 
 
 def gait_measure_kwargs(args: argparse.Namespace) -> dict:
-    """The Task fields of the gait-measure flags."""
-    return {"w_limit": args.limit_penalty, "w_grf": args.grf_penalty, "grf_max": args.grf_max,
-            "w_head": args.head_penalty, "head_height": args.head_height}
+    """The Task fields of --objective and the gait-measure flags (None: the objective's)."""
+    return {"objective": args.objective, "effort": args.effort, "w_limit": args.limit_penalty,
+            "w_ankle_limit": args.ankle_limit_penalty, "w_grf": args.grf_penalty,
+            "grf_max": args.grf_max, "w_head": args.head_penalty,
+            "head_height": args.head_height, "w_activation": args.activation_penalty}

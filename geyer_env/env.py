@@ -21,8 +21,11 @@ Observation
     ankle positions relative to the hip).
 Reward
     :func:`geyer_env.fitness.step_reward`; the episode return is the gait fitness (100 is the
-    unreachable best). ``info`` carries the terms by name (``reward_alive``,
-    ``penalty_speed``, ``penalty_effort``, ``penalty_gait``) and the gait state.
+    unreachable best). ``objective`` names its weights (``"thesis"``, the default, or
+    ``"gait"``, the predictive gait objective; geyer_env.fitness); a weight given explicitly
+    overrides the objective's. ``info`` carries the step's terms by name (``reward_alive``,
+    ``penalty_speed``, ``penalty_effort``, ``penalty_gait``), the episode's sums of every term
+    so far (``fitness_terms``) and the gait state.
 Termination
     A fall: hip below 0.6 m, trunk pitch beyond 1 rad, a contact point deeper than 0.1 m, or a
     non-finite state; ``info["fall_reason"]`` names it. Truncation after
@@ -48,7 +51,7 @@ from geyer_env.controllers import params as pr
 from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import HEAD_HEIGHT, Task
+from geyer_env.fitness import Task, terms_record
 from geyer_env.model import diverged, load_biped
 from geyer_env.pipeline import no_stage_timers
 from geyer_env.simulation import Simulation
@@ -68,13 +71,16 @@ class WalkerEnv(gym.Env):
 
     def __init__(self, params: pr.ReflexParams | str = "default", target_speed: float = 1.3,
                  max_episode_seconds: float = 10.0, timestep: float | None = None,
-                 w_speed: float = 0.3, w_effort: float = 0.2, render_mode: str | None = None,
+                 w_speed: float | None = None, w_effort: float | None = None,
+                 render_mode: str | None = None,
                  width: int = 640, height: int = 480, contact: str = "mujoco",
                  cutoffs: Cutoffs = OFF, conditions: object = None, seed: int = 0,
-                 w_limit: float = 0.0, w_grf: float = 0.0, grf_max: float = 1.5,
-                 effort: str = "force", w_head: float = 0.0,
-                 head_height: float = HEAD_HEIGHT, frame_skip: int = 1,
-                 action_mode: str = "muscles") -> None:
+                 w_limit: float | None = None, w_grf: float | None = None,
+                 grf_max: float | None = None, effort: str | None = None,
+                 w_head: float | None = None, head_height: float | None = None,
+                 frame_skip: int = 1, action_mode: str = "muscles", objective: str = "thesis",
+                 w_ankle_limit: float | None = None,
+                 w_activation: float | None = None) -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
@@ -93,7 +99,8 @@ class WalkerEnv(gym.Env):
         self.task = Task(target_speed=target_speed, duration=max_episode_seconds,
                          w_speed=w_speed, w_effort=w_effort, effort=effort, w_limit=w_limit,
                          w_grf=w_grf, grf_max=grf_max, w_head=w_head,
-                         head_height=head_height)
+                         head_height=head_height, objective=objective,
+                         w_ankle_limit=w_ankle_limit, w_activation=w_activation)
         self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact,
                               cutoffs=cutoffs, conditions=conditions, seed=seed)
         self.render_mode = render_mode
@@ -223,7 +230,7 @@ class WalkerEnv(gym.Env):
                    s.rp, s.ro, b.body_weight / b.hat_weight, b.body_weight, dsteps, buf, gait,
                    b.joint_inertia, s.limits, bool(s.params.options["joint_limit_damping_cap"]),
                    d.qfrc_applied, b.index, self._task_vec, s.met, s.kcond.cmus, s.kcond.cdev,
-                   s.cst, s.hbuf, d.xfrc_applied, True, residual)
+                   s.cst, s.hbuf, d.xfrc_applied, True, residual, s.terms)
             kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos,
                              d.xfrc_applied, b.index)
             reward += float(aux[kn.A_REWARD])
@@ -263,6 +270,7 @@ class WalkerEnv(gym.Env):
             "device_torque_Nm": aux[kn.A_TAU_EXO:kn.A_TAU_EXO + 6].copy(),
             "gait_phase_pct": aux[kn.A_PHASE:kn.A_PHASE + 2].copy(),
             "fall_reason": kn.FALL_REASONS[int(aux[kn.A_DONE])],
+            "fitness_terms": terms_record(self.sim.terms),  # episode sums so far (fitness.TERMS)
         }
 
     def render(self) -> np.ndarray | None:

@@ -40,6 +40,8 @@ from geyer_env.fitness import (
     T_EFFORT_KIND,
     T_HEAD_HEIGHT,
     T_POWER_NORM,
+    T_W_ACTIVATION,
+    T_W_ANKLE_LIMIT,
     T_W_GRF,
     T_W_HEAD,
     T_W_LIMIT,
@@ -351,7 +353,7 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
 @step_jit
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
         dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus, cdev,
-        cst, hbuf, xfrc, recorded, residual=False) -> None:
+        cst, hbuf, xfrc, recorded, residual=False, terms=None) -> None:
     """Apply torques, compute stimulations, metabolic rates (``met``: metabolics.muscle_table),
     advance muscle states, score the step.
 
@@ -362,7 +364,9 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     Stimulation: ``use_reflex`` False takes ``stim_in`` (clipped to [0.01, 1]); True runs the
     reflexes and, with ``residual``, adds ``stim_in`` to their stimulation (clipped again).
     ``cmus``, ``cdev``, ``cst``, ``hbuf``: the conditions' arrays and state
-    (geyer_env.conditions); ``xfrc``: MuJoCo's xfrc_applied (a push writes the HAT's row)."""
+    (geyer_env.conditions); ``xfrc``: MuJoCo's xfrc_applied (a push writes the HAT's row).
+    ``terms``: when given, the episode sums of the fitness' terms (fitness.TERMS) grow by this
+    step's."""
     for k in range(qfrc.shape[0]):
         qfrc[k] = 0.0
     for leg in range(2):
@@ -442,12 +446,19 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         eta = aux[A_HEAD_ACC] * task[T_BODY_MASS] / task[T_BODY_WEIGHT]
     else:
         aux[A_HEAD_ACC] = math.nan
-    lam = gam = 0.0
-    if task[T_W_LIMIT] > 0.0 or task[T_W_GRF] > 0.0:
-        lam, gam = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
-                                 aux[A_GRF + 1] + aux[A_GRF + 3], aux[A_GRF + 5] + aux[A_GRF + 7],
-                                 task)
-    r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam, eta)
+    lam = gam = lam_a = 0.0
+    if task[T_W_LIMIT] > 0.0 or task[T_W_GRF] > 0.0 or task[T_W_ANKLE_LIMIT] > 0.0:
+        lam, gam, lam_a = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
+                                        aux[A_GRF + 1] + aux[A_GRF + 3],
+                                        aux[A_GRF + 5] + aux[A_GRF + 7], task,
+                                        aux[A_TAU_LIM], aux[A_TAU_LIM + 3])
+    alpha = 0.0
+    if task[T_W_ACTIVATION] > 0.0:
+        for i in range(14):
+            alpha += aux[A_ACT + i] ** 3
+        alpha /= 14.0
+    r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam, eta,
+                                                lam_a, alpha, terms)
     aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r
     aux[A_R_ALIVE] = alive
@@ -530,7 +541,8 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
               site_xpos, xipos, cvel, subtree_com, body_mass, qfrc, idx, mus, geometry,
               l_mtu_ref, mstate, bw, bw_over_hat, rp, ro, dsteps, buf, gait, joint_inertia,
               limits, limit_cap, task, term, obs, aux, moment, rec, rec_every, grf_full, cp,
-              cstate, xfrc, kp, kstate, total, met, cmus, cdev, cst, hbuf, applied, scratch):
+              cstate, xfrc, kp, kstate, total, met, cmus, cdev, cst, hbuf, applied, scratch,
+              terms):
     """Advance up to ``n_steps`` steps from global step ``k0`` with the reflex controller.
 
     Records a row ``[t, obs, aux, qpos, qvel]`` every ``rec_every`` steps into ``rec`` (row
@@ -539,7 +551,8 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
     ``applied`` (what :func:`replay_steps` needs to repeat the walk), when those arrays are
     non-empty. ``total`` is the return so far (summed on step by step, in
     the same order as the Gymnasium env does). ``scratch`` is :func:`new_scratch`'s
-    (no_stim, lm, cwork). Returns (steps done, stop code, return).
+    (no_stim, lm, cwork); ``terms`` the episode sums of the fitness' terms (fitness.TERMS), added
+    to step by step. Returns (steps done, stop code, return).
     """
     no_stim, lm, cwork = scratch
     for s in range(n_steps):
@@ -555,9 +568,10 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
                 aux[A_DONE] = FIRST_CUTOFF - 1 + cut
         if aux[A_DONE] != 0.0:
             return s, int(aux[A_DONE]), total
+        recorded = rec.shape[0] > 0 and s % rec_every == 0
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,
             dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus,
-            cdev, cst, hbuf, xfrc, rec.shape[0] > 0 and s % rec_every == 0)
+            cdev, cst, hbuf, xfrc, recorded, False, terms)
         apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx)
         total += aux[A_REWARD]
         if grf_full.shape[0] > 0:

@@ -24,7 +24,7 @@ from geyer_env.contact import GEYER_MAX_DT, contact_vector
 from geyer_env.controllers import params as pr
 from geyer_env.controllers import reflex
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import Task
+from geyer_env.fitness import TERMS, Task, terms_record
 from geyer_env.joint_limits import LIMITS
 from geyer_env.metabolics import muscle_table
 from geyer_env.model import I_QPOS, Biped, diverged, initial_state, load_biped
@@ -55,6 +55,9 @@ class Result:
     #: (steps, nv + 6 nbody) forces handed to MuJoCo each step, [qfrc_applied, xfrc_applied]
     #: (``run(log_applied=True)``; kernel.replay_steps repeats the walk from them)
     applied: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
+    #: episode sums of the fitness' terms, fitness points (fitness.TERMS: alive, then the
+    #: penalties; the return is alive minus the penalties up to rounding)
+    terms: dict = field(default_factory=dict)
 
     @property
     def cut_off(self) -> bool:
@@ -166,6 +169,7 @@ class Simulation:
         self.aux[kn.A_SPAS:kn.A_SPAS + 14] = 1.0    # no random factor
         self.aux[kn.A_PHASE:kn.A_PHASE + 2] = -1.0  # no gait phase yet
         self.moment = np.zeros((2, 7, 3))
+        self.terms = np.zeros(len(TERMS))  # episode sums of the fitness' terms
         self.k = 0
 
     def run(self, duration: float, record: bool = False, record_every: int = 1,
@@ -220,7 +224,7 @@ class Simulation:
                     self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
                     self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met,
                     self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf, frc_view,
-                    self.scratch)
+                    self.scratch, self.terms)
                 done += steps
                 total = ret
                 if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
@@ -241,7 +245,8 @@ class Simulation:
         return Result(steps=done, dt=self.dt, fell=0 < code < kn.FIRST_CUTOFF,
                       fall_reason=kn.FALL_REASONS[code], episode_return=total, records=rec,
                       columns=self.columns, load_full=load_full, record_every=record_every,
-                      return_trace=trace, applied=applied)
+                      return_trace=trace, applied=applied,
+                      terms=terms_record(self.terms))
 
 
 def available_memory_bytes() -> float:

@@ -81,7 +81,8 @@ def test_simulate_records_its_gait_measures_in_the_summary(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "walk" / "summary.json").read_text())
     assert s["gait_measures"] == {"w_limit": 2.0, "w_grf": 1.0, "grf_max_bw": 1.3,
-                                  "w_head": 0.0, "head_height_m": 0.65}
+                                  "w_head": 0.0, "head_height_m": 0.65, "w_ankle_limit": 0.0,
+                                  "w_activation": 0.0}
     r = cli("simulate", "--params", "young-1.3", "--duration", "1", "--grf-max", "0.1",
             "--out", "bad", "--quiet", cwd=tmp_path)
     assert r.returncode != 0 and "grf_max" in r.stderr and "[0.5, 10]" in r.stderr
@@ -115,8 +116,9 @@ def test_exported_set_names_the_fitness_it_was_found_with(tmp_path):
             "--seed", "7", "--export", "best.toml", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     text = (tmp_path / "best.toml").read_text()
-    assert ("# fitness: effort umberger, gait measures w_limit 2 w_grf 0 grf_max 1.5 BW "
-            "w_head 0 head_height 0.65 m; conditions [aged], seed 7") in text
+    assert ("# fitness: objective thesis, effort umberger, gait measures w_limit 2 "
+            "w_ankle_limit 0 w_grf 0\n# grf_max 1.5 BW w_head 0 head_height 0.65 m "
+            "w_activation 0; conditions [aged], seed 7") in text
 
 
 # ---- head stability (Veerkamp et al. 2021) ------------------------------------------------------

@@ -46,7 +46,7 @@ from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env.controllers import params as pr
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import GAIT_MEASURE_FIELDS, HEAD_HEIGHT, Task
+from geyer_env.fitness import GAIT_MEASURE_FIELDS, Task
 from geyer_env.optimize import samplers as sm
 from geyer_env.optimize import space as spc
 
@@ -76,13 +76,19 @@ class Config:
     heartbeat: int = 5
     quiet: bool = False
     cutoffs: bool = True
-    effort: str = "force"
+    effort: str | None = None  # None: the objective's (geyer_env.fitness)
     conditions: tuple[str, ...] = ()
-    w_limit: float = 0.0     # fitness gait measures (geyer_env.fitness)
-    w_grf: float = 0.0
-    grf_max: float = 1.5
-    w_head: float = 0.0
-    head_height: float = HEAD_HEIGHT
+    w_limit: float | None = None     # fitness gait measures (geyer_env.fitness)
+    w_grf: float | None = None
+    grf_max: float | None = None
+    w_head: float | None = None
+    head_height: float | None = None
+    objective: str = "thesis"
+    w_ankle_limit: float | None = None
+    w_activation: float | None = None
+    sigma0: float | None = None          # CMA-ES initial step, a fraction of each range
+    converge_window: int | None = None   # stop rule (see converged): off when None
+    converge_tol: float = 0.01
 
 
 # --------------------------------------------------------------------------- storage
@@ -262,6 +268,22 @@ def counts(study: optuna.Study) -> dict[str, Any]:
     return c
 
 
+def converged(trials: list[FrozenTrial], window: int, tol: float) -> dict[str, Any] | None:
+    """The stop rule of ``--converge-window``: converged once the best fitness rose by less
+    than ``tol`` fitness points over the last ``window`` complete trials (in trial-number
+    order), i.e. best(all) - best(all but the last ``window``) < ``tol``. None until then
+    (and while there are no more than ``window`` complete trials)."""
+    values = [t.value for t in sorted(trials, key=lambda t: t.number)
+              if t.state == TrialState.COMPLETE and t.value is not None]
+    if len(values) <= window:
+        return None
+    best, before = max(values), max(values[:-window])
+    if best - before >= tol:
+        return None
+    return {"complete_trials": len(values), "best": best, "gain_over_window": best - before,
+            "window": window, "tol": tol}
+
+
 def fail_and_retry(study: optuna.Study, trial: FrozenTrial, reason: str) -> None:
     """Fail a RUNNING trial whose worker is gone and queue its parameters again."""
     st = study._storage
@@ -402,19 +424,26 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
         trial.set_user_attr("stop_time_s", float(res.time_alive))
         trial.set_user_attr("cut_off", bool(res.cut_off))
         trial.set_user_attr("return_trace", [round(x, 9) for x in res.return_trace])
+        # the fitness' terms (fitness.TERMS), fitness points summed over the episode
+        trial.set_user_attr("terms", {k: round(v, 9) for k, v in res.terms.items()})
         return float(res.episode_return)
 
     return objective
 
 
-def run_trials(study: optuna.Study, objective_factory, n_target: int, lock: Any = None) -> None:
-    """Run trials one at a time until the study counts ``n_target`` (see :func:`counts`)."""
+def run_trials(study: optuna.Study, objective_factory, n_target: int, lock: Any = None,
+               converge: tuple[int, float] | None = None) -> None:
+    """Run trials one at a time until the study counts ``n_target`` (see :func:`counts`) or,
+    with ``converge`` = (window, tol), until the stop rule :func:`converged` holds."""
     gate = _Gate(lock)
     objective = objective_factory(gate)
     while True:
         gate.acquire()
         try:
             if counts(study)["counted"] >= n_target:
+                return
+            if converge is not None and converged(study.get_trials(deepcopy=False),
+                                                  *converge):
                 return
             study.optimize(objective, n_trials=1, catch=(Exception,))
         finally:
@@ -434,8 +463,10 @@ class WorkerSpec:
     space_source: str
     start: dict[str, Any]
     start_name: str
-    task: tuple[float, float, float, float, str]
+    task: dict[str, Any]
     x0: dict[str, float]
+    sigma0: float | None = None
+    converge: tuple[int, float] | None = None
     cutoffs: dict[str, Any] = dataclasses.field(default_factory=lambda: co.OFF.to_dict())
     conditions: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     condition_seed: int = 0
@@ -452,16 +483,17 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
         storage = open_storage(spec.url, spec.heartbeat)
         space = spc.Space.from_attr(spec.space, source=spec.space_source)
         start = pr.from_mapping(spec.start, name=spec.start_name)
-        task = Task(*spec.task)
+        task = Task(**spec.task)
         conds = cn.from_records(spec.conditions)
         sampler = sm.make_sampler(spec.sampler, seed=spec.seed, worker_seed=spec.worker_seed,
                                   space=space.distributions(),
-                                  start=space.start_values(start, conds), x0=spec.x0)
+                                  start=space.start_values(start, conds), x0=spec.x0,
+                                  sigma0=spec.sigma0)
         study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
         cut = co.Cutoffs(**spec.cutoffs)
         run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate,
                                                       cut, conds, spec.condition_seed),
-                   spec.n_target, lock)
+                   spec.n_target, lock, spec.converge)
     except Exception as e:  # noqa: BLE001 (report one line, exit non-zero)
         print(f"geyer-gait optimize: worker {os.getpid()}: error: {type(e).__name__}: {e}",
               file=sys.stderr)
@@ -483,7 +515,12 @@ def _task(cfg: Config) -> Task:
         raise ConfigError(f"--duration {cfg.duration:g} s is outside (0, 3600]")
     return Task(target_speed=cfg.target_speed, duration=cfg.duration, effort=cfg.effort,
                 w_limit=cfg.w_limit, w_grf=cfg.w_grf, grf_max=cfg.grf_max, w_head=cfg.w_head,
-                head_height=cfg.head_height)
+                head_height=cfg.head_height, objective=cfg.objective,
+                w_ankle_limit=cfg.w_ankle_limit, w_activation=cfg.w_activation)
+
+
+def _converge(cfg: Config) -> tuple[int, float] | None:
+    return None if cfg.converge_window is None else (cfg.converge_window, cfg.converge_tol)
 
 
 def _check_config(cfg: Config) -> None:
@@ -495,6 +532,18 @@ def _check_config(cfg: Config) -> None:
         raise ConfigError(f"--workers must be in 1..64, got {cfg.workers}")
     if not (1 <= cfg.heartbeat <= 3600):
         raise ConfigError(f"--heartbeat must be in 1..3600 s, got {cfg.heartbeat}")
+    if cfg.sigma0 is not None:
+        if cfg.sampler != "cmaes":
+            raise ConfigError(f"--sigma0 applies to --sampler cmaes only, not {cfg.sampler}")
+        if not (math.isfinite(cfg.sigma0) and 1e-4 <= cfg.sigma0 <= 0.5):
+            raise ConfigError(f"--sigma0 {cfg.sigma0:g} is outside [0.0001, 0.5] (a fraction "
+                              "of each parameter's range)")
+    if cfg.converge_window is not None and not (1 <= cfg.converge_window <= 10**7):
+        raise ConfigError(f"--converge-window must be in 1..10000000 trials, got "
+                          f"{cfg.converge_window}")
+    if not (math.isfinite(cfg.converge_tol) and 0.0 < cfg.converge_tol <= 100.0):
+        raise ConfigError(f"--converge-tol {cfg.converge_tol:g} is outside (0, 100] fitness "
+                          "points")
 
 
 def _comparable(records: list[dict[str, Any]]) -> list[tuple[str, Any]]:
@@ -529,6 +578,10 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         if key in a and float(a[key]) != float(now):
             raise ConfigError(f"study '{study.study_name}' was created with {flag} {a[key]:g}; "
                               f"got {now:g} (its trial values would not be comparable)")
+    if a.get("objective", "thesis") != task.objective:
+        raise ConfigError(f"study '{study.study_name}' was created with --objective "
+                          f"{a.get('objective', 'thesis')}; got {task.objective} (its trial "
+                          "values would not be comparable)")
     if a.get("effort", "force") != task.effort:
         raise ConfigError(f"study '{study.study_name}' was created with --effort "
                           f"{a.get('effort', 'force')}; got {task.effort} (its trial values "
@@ -561,6 +614,7 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
     study = optuna.create_study(study_name=study_name, storage=storage, direction="maximize")
     attrs = {
         "target_speed_m_s": task.target_speed, "duration_s": task.duration,
+        "objective": task.objective,
         "w_speed": task.w_speed, "w_effort": task.w_effort, "effort": task.effort,
         **task.gait_measure_record(),
         "params": start.name, "params_source": start.source,
@@ -630,9 +684,8 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                 space_source=space.source, start={"reflex": start.reflex,
                                                   "options": start.options},
                 start_name=start.name,
-                task=(task.target_speed, task.duration, task.w_speed, task.w_effort,
-                      task.effort, task.w_limit, task.w_grf, task.grf_max, task.w_head,
-                      task.head_height),
+                task=dataclasses.asdict(task),
+                sigma0=cfg.sigma0, converge=_converge(cfg),
                 cutoffs=_cutoffs(cfg).to_dict(), conditions=conditions.records(),
                 condition_seed=int(study.user_attrs.get("condition_seed", cfg.seed)))
     c = counts(study)
@@ -725,7 +778,12 @@ def optimize(cfg: Config) -> dict[str, Any]:
             sweep_orphans(study, grace)
             c = counts(study)
             bar.update(c)
-            if c["counted"] < cfg.trials:
+            stop = _converge(cfg) and converged(study.get_trials(deepcopy=False),
+                                                *_converge(cfg))
+            if stop and c["running"] == 0:
+                study.set_user_attr("converged", stop)
+                break
+            if c["counted"] < cfg.trials and not stop:
                 before = c["complete"] + c["fail"]
                 errors = _run_round(cfg, url, study, space, start, task, rounds, bar,
                                     conditions)
@@ -742,7 +800,8 @@ def optimize(cfg: Config) -> dict[str, Any]:
     finally:
         bar.close()
     c = counts(study)
-    out = {"study": cfg.study, "storage": _redact(url), **c}
+    out = {"study": cfg.study, "storage": _redact(url), **c,
+           "converged": study.user_attrs.get("converged") if _converge(cfg) else None}
     if cfg.export:
         out["export"] = str(export_best(study, cfg.export, start))
         extra = export_best_conditions(study, cfg.export)
@@ -788,9 +847,11 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               f"target speed {a.get('target_speed_m_s')} m/s, duration {a.get('duration_s')} s,"
               f" starting set '{a.get('params')}', sampler {best.user_attrs.get('sampler', '?')}"
               f", model {a.get('model_version')}\n"
-              f"fitness: effort {a.get('effort', 'force')}, gait measures w_limit "
-              f"{gm['w_limit']:g} w_grf {gm['w_grf']:g} grf_max {gm['grf_max_bw']:g} BW "
-              f"w_head {gm['w_head']:g} head_height {gm['head_height_m']:g} m; "
+              f"fitness: objective {a.get('objective', 'thesis')}, effort "
+              f"{a.get('effort', 'force')}, gait measures w_limit "
+              f"{gm['w_limit']:g} w_ankle_limit {gm['w_ankle_limit']:g} w_grf {gm['w_grf']:g}\n"
+              f"grf_max {gm['grf_max_bw']:g} BW w_head {gm['w_head']:g} head_height "
+              f"{gm['head_height_m']:g} m w_activation {gm['w_activation']:g}; "
               "conditions ["
               + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}")
     path.parent.mkdir(parents=True, exist_ok=True)
