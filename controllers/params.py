@@ -134,6 +134,11 @@ OPTIONS: dict[str, Choice] = {
         "not in GH2010 (0 = off): stimulation added to HAM and GLU of the leading leg in double "
         "support (loading response), a feedforward hip extension timed like the trailing leg's "
         "delta_S, against the trunk's forward pitch after touchdown", numeric=True),
+    "foot_contact": Choice(
+        "point", ("point", "pad"),
+        "the feet's MuJoCo contact: 5 mm spheres whose force starts at the contact's full "
+        "damping (point, the MJCF's), or heel 3 cm / ball 2 cm spheres whose force rises from "
+        "zero with penetration (pad; geyer_env.contact)"),
     "initial_trunk_pitch_deg": Choice(
         0.0, (-30.0, 30.0), "trunk pitch of the initial state [deg], forward positive",
         numeric=True),
@@ -142,8 +147,8 @@ OPTIONS: dict[str, Choice] = {
 # Positions of the options in the compiled option vector (enumerations as small integers).
 O_HFL_RECT, O_TA_RECT, O_TRAILING, O_GATING, O_S0_IN_GATE, O_KLEAN_SIGN, O_GLU_KP, O_STANCE_DELAY, \
     O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0, \
-    O_HAM_RECT, O_LEAD_DRIVE = range(16)
-N_OPTIONS = 16
+    O_HAM_RECT, O_LEAD_DRIVE, O_FOOT_CONTACT = range(17)
+N_OPTIONS = 17
 
 
 @dataclass(frozen=True)
@@ -190,6 +195,8 @@ class ReflexParams:
         v[O_THETA0] = float(o["initial_trunk_pitch_deg"])
         v[O_HAM_RECT] = float(o["ham_hfl_rectified"])
         v[O_LEAD_DRIVE] = float(o["lead_leg_hip_drive"])
+        # read when the model is built (Simulation), kept here so the vector names every option
+        v[O_FOOT_CONTACT] = OPTIONS["foot_contact"].allowed.index(o["foot_contact"])
         return v
 
     def with_values(self, **changes: Any) -> ReflexParams:

@@ -163,7 +163,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="runs/aged_fitness", help="output folder")
     p.add_argument("--short", action="store_true", help="study in short mode (10 s, no figures)")
     p.add_argument("--start", default=START, help=f"start set of all studies (default {START})")
-    add_gait_measure_args(p)  # the same flags as geyer-gait optimize, passed on to it
+    # the same measure flags as geyer-gait optimize, passed on to it (its own --effort above)
+    add_gait_measure_args(p, objective=False)
     p.add_argument("--readapt", choices=READAPT, default="global",
                    help="global: all three by TPE from --start (default); local: the aged ones "
                         "by CMA-ES from the young set of the same seed")
@@ -187,9 +188,13 @@ def main(argv: list[str] | None = None) -> int:
     if a.limit_penalty:
         measures["--limit-penalty"] = a.limit_penalty
     if a.grf_penalty:
-        measures.update({"--grf-penalty": a.grf_penalty, "--grf-max": a.grf_max})
+        measures["--grf-penalty"] = a.grf_penalty
+        if a.grf_max is not None:
+            measures["--grf-max"] = a.grf_max
     if a.head_penalty:
-        measures.update({"--head-penalty": a.head_penalty, "--head-height": a.head_height})
+        measures["--head-penalty"] = a.head_penalty
+        if a.head_height is not None:
+            measures["--head-height"] = a.head_height
     out = Path(a.out).resolve()
     if a.aged_start and a.readapt == "local":
         p.error("--aged-start is for --readapt global (local starts from the young set)")

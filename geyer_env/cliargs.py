@@ -23,10 +23,17 @@ def positive(name: str):
     return parse
 
 
-def add_gait_measure_args(p: argparse.ArgumentParser) -> None:
+def add_gait_measure_args(p: argparse.ArgumentParser, objective: bool = True) -> None:
     """--objective and the flags that override its weights: --effort, --limit-penalty,
     --ankle-limit-penalty, --grf-penalty, --grf-max, --head-penalty, --head-height,
-    --activation-penalty (geyer_env.fitness). A flag left out takes the objective's value."""
+    --activation-penalty (geyer_env.fitness). A flag left out takes the objective's value.
+    ``objective=False`` leaves out --objective and --effort (a script that sets them itself)."""
+    if objective:
+        _add_objective_args(p)
+    _add_measure_args(p)
+
+
+def _add_objective_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", default="thesis", metavar="NAME|FILE",
                    help="the fitness' weights: 'thesis' (default: time alive, target speed, "
                         "the thesis' muscle-force effort), 'gait' (the predictive gait "
@@ -37,6 +44,9 @@ def add_gait_measure_args(p: argparse.ArgumentParser) -> None:
                    help="effort term of the fitness (default: the objective's; thesis: force): "
                         "the thesis' muscle-force sum, a metabolic model, Umberger 2003 / Wang "
                         "2012, as cost of transport, or the mean squared / cubed activation")
+
+
+def _add_measure_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--limit-penalty", type=float, default=None, metavar="W",
                    help="weight of the knee-limit measure: mean soft-limit moment of the knees "
                         "in body-weight-metres (SCONE's DofLimits on the knee; default: the "

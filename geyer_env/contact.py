@@ -1,4 +1,17 @@
-"""Geyer's own ground contact law (GH10 / NMS_Model_MechInit; spec 2.1-2.3), per contact point.
+"""Ground contact: the foot's MuJoCo contact spheres (``FOOT_CONTACTS``), and Geyer's own law
+(GH10 / NMS_Model_MechInit; spec 2.1-2.3), per contact point.
+
+**Foot contact models** (the parameter-file option ``foot_contact``): the default ``point`` is
+the MJCF's, 5 mm spheres under the heel and the ball with a contact impedance that is all but
+constant (solimp 0.9 -> 0.95 over 1 mm), so a touchdown meets the contact's full damping at its
+first instant: the vertical force jumps to about a quarter body weight within one step. ``pad``
+gives the spheres a real heel's and forefoot's size (SCONE's GH2010 models: heel radius 3 cm,
+toes 2 cm) and lets the impedance ramp from MuJoCo's minimum (1e-4) to 0.95 over the first
+``PAD_WIDTH`` of penetration, so the force, spring and damper alike, rises from zero with
+penetration (penetration-scaled damping, as Hunt-Crossley's law has it); its time constant is
+calibrated to GH10's static deflection (tests/test_contact.py). The spheres' lowest points stay
+where the point model's are (the sole 5 mm below the foot's axis), so the foot's geometry and
+the sites, which mark the contact points for Geyer's law and the analysis, do not change.
 
 The default contact of the model is MuJoCo's soft contact on the heel and ball spheres. With
 ``contact="geyer"`` the spheres stop colliding and each of the four points gets this law
@@ -22,11 +35,57 @@ Units: N, m, m/s; x forward, z up, ground at z = 0.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from geyer_env.compiled import step_jit
 
 BW_GH10 = 80.0 * 9.81  # N
+
+
+@dataclass(frozen=True)
+class FootContact:
+    """One foot-contact model: sphere radii [m] and MuJoCo's contact parameters of the
+    foot-floor pairs (solref: time constant [s], damping ratio; solimp: dmin, dmax, width [m],
+    midpoint, power)."""
+
+    heel_radius: float
+    ball_radius: float
+    solref: tuple[float, float]
+    solimp: tuple[float, float, float, float, float]
+    doc: str
+
+
+#: Penetration over which the pad's impedance ramps up [m]: calibrated with the time constant
+#: 0.03 s so that a flat foot in single support while walking (Table I) sinks as far as on the
+#: point model, 5.7 mm (GH10's springs: 5.0 mm; a 1 cm ramp gives 8.9 mm, 6 mm 6.6 mm,
+#: 3 mm 5.5 mm; a shorter time constant, 0.02 s, makes Table I fall).
+PAD_WIDTH = 0.004
+FOOT_CONTACTS = {
+    "point": FootContact(0.005, 0.005, (0.03, 1.0), (0.9, 0.95, 0.001, 0.5, 2.0),
+                         "the MJCF's 5 mm spheres, constant impedance (the default)"),
+    "pad": FootContact(0.03, 0.02, (0.03, 1.0), (0.0001, 0.95, PAD_WIDTH, 0.5, 2.0),
+                       "heel 3 cm / ball 2 cm spheres, impedance ramping from zero over 4 mm"),
+}
+#: Radius of the MJCF's contact spheres [m] (the point model's).
+SOLE_RADIUS = 0.005
+
+
+def configure_foot_contact(spec, name: str) -> None:
+    """Give an MjSpec of the biped the foot contact ``name`` (FOOT_CONTACTS), before compiling.
+
+    Each sphere's centre is raised by its radius' growth so that its lowest point, foot level,
+    stays the point model's; the four foot-floor pairs get the model's solref and solimp."""
+    fc = FOOT_CONTACTS[name]
+    for g in spec.geoms:
+        if g.name in ("heel_r", "heel_l", "ball_r", "ball_l"):
+            r = fc.heel_radius if g.name.startswith("heel") else fc.ball_radius
+            g.pos[2] += r - g.size[0]
+            g.size[0] = r
+    for p in spec.pairs:
+        p.solref[:] = fc.solref
+        p.solimp[:] = fc.solimp
 #: Layout of the contact parameter vector.
 C_MODEL, C_KY, C_VYMAX, C_KX, C_VXMAX, C_MU_SLIDE, C_MU_STICK, C_VLIMIT = range(8)
 MODELS = ("mujoco", "geyer")

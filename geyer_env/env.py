@@ -277,7 +277,8 @@ class WalkerEnv(gym.Env):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:  # the physics model has no camera or segments to draw
-            self._render_model = load_biped(visual=True).model
+            self._render_model = load_biped(
+                visual=True, foot_contact=self.sim.params.options["foot_contact"]).model
             self._render_data = mujoco.MjData(self._render_model)
             self._renderer = mujoco.Renderer(self._render_model, self.height, self.width)
         d, rd = self.sim.data, self._render_data

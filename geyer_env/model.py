@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from geyer_env import paths
+from geyer_env.errors import ConfigError
 from geyer_env.pipeline import check_model
 
 LEG_JOINTS = ("ankle", "knee", "hip")
@@ -61,7 +62,7 @@ VISUAL_GROUP = 1
 
 
 def load_biped(timestep: float | None = None, xml: str | None = None,
-               visual: bool = False) -> Biped:
+               visual: bool = False, foot_contact: str = "point") -> Biped:
     """Load ``assets/biped.xml`` (or the MJCF text ``xml``); optionally override its time step.
 
     ``visual=False`` (the physics model, what :class:`Simulation` steps) leaves out what only a
@@ -70,11 +71,19 @@ def load_biped(timestep: float | None = None, xml: str | None = None,
     inertias are declared, not computed from geoms), so both models walk the same states bit
     for bit. Render with ``visual=True``. The model is refused (ConfigError) if one of the
     pipeline stages it disables would drop an element it declares
-    (geyer_env.pipeline.check_model).
+    (geyer_env.pipeline.check_model). ``foot_contact``: the foot's contact spheres
+    (geyer_env.contact.FOOT_CONTACTS; "point" is the MJCF's own).
     """
+    from geyer_env.contact import FOOT_CONTACTS, configure_foot_contact
+
+    if foot_contact not in FOOT_CONTACTS:
+        raise ConfigError(f"foot_contact = {foot_contact!r} is not one of: "
+                          + ", ".join(FOOT_CONTACTS))
     source = str(paths.model_path()) if xml is None else "the biped's MJCF"
     spec = (mujoco.MjSpec.from_file(str(paths.model_path())) if xml is None
             else mujoco.MjSpec.from_string(xml))
+    if foot_contact != "point":
+        configure_foot_contact(spec, foot_contact)
     if not visual:
         for g in [g for g in spec.geoms if g.group == VISUAL_GROUP]:
             spec.delete(g)
@@ -144,7 +153,8 @@ def initial_state(biped: Biped, data: mujoco.MjData, trunk_pitch_deg: float = 0.
 
     Joint angles from INITIAL_PHI_DEG, zero joint rates, every segment moving forward at
     ``speed``, trunk pitch as given, and the lowest left contact point ``clearance`` above the
-    floor (default: the sphere radius, so the sphere just touches; 0 for Geyer's point contact).
+    floor (default: the lowest left contact sphere just touches: its lowest point at z = 0;
+    0 for Geyer's point contact).
     """
     m, idx = biped.model, biped.index
     mujoco.mj_resetData(m, data)
@@ -155,10 +165,13 @@ def initial_state(biped: Biped, data: mujoco.MjData, trunk_pitch_deg: float = 0.
             data.qpos[idx[I_QPOS + 3 + 3 * k + j]] = q[j]
     data.qpos[idx[I_QPOS + 1]] = 0.0
     mujoco.mj_kinematics(m, data)
-    lowest = min(data.site_xpos[idx[I_SITE + 2 + p], 2] for p in range(2))
-    if clearance is None:
-        clearance = biped.contact_radius
-    data.qpos[idx[I_QPOS + 1]] = -lowest + clearance
+    if clearance is None:  # the spheres' lowest points (the sites are their centres' old place)
+        geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, p) for p in ("heel_l", "ball_l")]
+        lowest = min(data.geom_xpos[g, 2] - m.geom_size[g, 0] for g in geoms)
+        data.qpos[idx[I_QPOS + 1]] = -lowest
+    else:
+        lowest = min(data.site_xpos[idx[I_SITE + 2 + p], 2] for p in range(2))
+        data.qpos[idx[I_QPOS + 1]] = -lowest + clearance
     data.qvel[:] = 0.0
     data.qvel[idx[I_DOF + 0]] = speed
     mujoco.mj_forward(m, data)

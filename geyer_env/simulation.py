@@ -106,7 +106,12 @@ class Simulation:
             elif timestep > GEYER_MAX_DT:
                 raise ConfigError(f"timestep = {timestep} s is too large for contact 'geyer': "
                                   f"its explicit law needs <= {GEYER_MAX_DT} s")
-        self.biped = load_biped(timestep)
+        foot = self.params.options["foot_contact"]
+        if contact == "geyer" and foot != "point":
+            raise ConfigError(f"foot_contact = {foot!r} shapes MuJoCo's contact spheres; "
+                              "contact 'geyer' takes the point contact (foot_contact = "
+                              "'point')")
+        self.biped = load_biped(timestep, foot_contact=foot)
         self.model = self.biped.model
         if contact == "geyer":  # MuJoCo's contact off (collision skipped); the kernel's law on
             self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
@@ -155,7 +160,7 @@ class Simulation:
         self.met = muscle_table(self.mus)  # muscle masses follow the current F_max, l_opt
         initial_state(self.biped, self.data,
                       trunk_pitch_deg=self.params.options["initial_trunk_pitch_deg"],
-                      clearance=self.biped.contact_radius if self.contact == "mujoco" else 0.0)
+                      clearance=None if self.contact == "mujoco" else 0.0)
         self.mstate = initial_muscle_state(self.biped, self.data, self.mus, self.geometry,
                                            self.l_mtu_ref)
         self.dsteps, self.buf, self.gait = reflex.new_state(self.dt, self.ro, self.grf_lag,
