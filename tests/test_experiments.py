@@ -599,3 +599,47 @@ def test_exo_rl_experiment_short(tmp_path: Path) -> None:
     assert len(res["weights"]) == 6 and len(res["history"]) == 1
     assert res["settings"]["conditions"] == ["aged", "exo-ankle"] and "mujoco" in res["versions"]
     assert "trained by CMA-ES" in r.stdout
+
+
+
+def test_human_gait_reference_is_the_adults_interpolated_in_speed() -> None:
+    sys.path.insert(0, str(REPO / "experiments"))
+    import human_gait as hg
+
+    root = hg.rf.default_root() / "schreiber2019"
+    conds = hg.rf.read_conditions(root / "scalars_summary_by_condition.csv")
+    c4 = hg.rf.load_tidy(root / "tidy_C4_self_selected.csv")
+    c5 = hg.rf.load_tidy(root / "tidy_C5_fast.csv")
+    at_c4 = hg.reference_at(conds["C4"]["speed_m_s"])
+    assert np.allclose(at_c4.curves["knee_flexion_deg"][0], c4.curves["knee_flexion_deg"][0])
+    mid = hg.reference_at(0.5 * (conds["C4"]["speed_m_s"] + conds["C5"]["speed_m_s"]))
+    assert np.allclose(mid.curves["grf_vertical_BW"][0], 0.5 * (
+        c4.curves["grf_vertical_BW"][0] + c5.curves["grf_vertical_BW"][0]))
+    assert hg.reference_at(1.3).condition["speed_m_s"] == pytest.approx(1.3)
+
+
+def test_human_gait_measures_the_artefacts_and_reads_a_study(tmp_path: Path) -> None:
+    """On a real walk the measures find what the issue reports of the thesis' young-1.3: the
+    stance knee below 2 deg (on its soft limit) and a GRF far above 1.5 BW; a real study's
+    convergence is read from its storage."""
+    r = subprocess.run([sys.executable, "-m", "geyer_env.cli", "optimize", "--study", "hg",
+                        "--sampler", "random", "--trials", "3", "--target-speed", "1.3",
+                        "--duration", "0.5", "--objective", "gait", "--quiet",
+                        "--storage", f"sqlite:///{tmp_path / 'hg.db'}"], capture_output=True,
+                       text=True, cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(REPO)),
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    res = run("human_gait.py", "--sets", "young-1.3", "--walk", "12", "--studies", "hg",
+              "--storage-dir", str(tmp_path), "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads((tmp_path / "out" / "human_gait.json").read_text())
+    young = out["sets"][0]
+    assert young["stance_knee_min_deg"] < 2.0 and not young["targets_met"]["stance_knee_min_deg"]
+    assert young["peak_grf_BW"] > 2.0 and not young["targets_met"]["peak_grf_BW"]
+    assert young["targets_met"]["speed_m_s"]  # it does walk at 1.3 m/s
+    assert young["n_targets_met"] == sum(young["targets_met"].values())
+    study = out["studies"][0]
+    assert study["objective"] == "gait" and study["complete"] == 3
+    assert study["best_so_far"][-1][1] == study["best"]
+    assert _png_has_ink(tmp_path / "out" / "human_gait_curves.png")
+    assert _png_has_ink(tmp_path / "out" / "human_gait_convergence.png")

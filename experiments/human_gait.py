@@ -1,0 +1,231 @@
+"""Is the young gait a person's? The issue-17 targets, measured on parameter sets and studies.
+
+Question: how close to adults walking at 1.3 m/s does each young set walk (speed, cadence,
+stance and double support, the stance and swing knee, hip range, peak vertical GRF, the mean
+curves of hip, knee, ankle and vertical GRF, the knee and hip moments), and how far have the
+predictive-objective optimisations converged? Answer: experiments/human_gait.md.
+
+Each set walks ``--walk`` seconds (default 60) and is analysed after its first three strides
+(geyer_env.analysis). The human reference is Schreiber & Moissenet 2019's adults (the packaged
+reference), their C4 (self-selected) and C5 (fast) conditions' mean curves and SDs
+interpolated linearly in speed to 1.3 m/s, as the issue's table does. Human data judge the
+gaits here; nothing of them enters an objective.
+
+    python experiments/human_gait.py [--sets young-1.3 default FILE.toml ...]
+        [--studies young-pad-seed1 ...] [--storage-dir runs/studies] [--walk 60]
+        [--out experiments]
+
+Writes ``human_gait.json`` (per set: the measures, the targets met; per study: the convergence
+curve, trials, wall time, best trial's terms; the settings and package versions),
+``human_gait_curves.png`` (hip, knee, ankle, vertical GRF against the human band) and, with
+studies, ``human_gait_convergence.png`` (best fitness against trials).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from geyer_env.analysis import reference as rf  # noqa: E402
+from geyer_env.analysis.cycles import result_run  # noqa: E402
+from geyer_env.analysis.report import Analysis  # noqa: E402
+from geyer_env.conditions import resolve as resolve_conditions  # noqa: E402
+from geyer_env.controllers import params as pr  # noqa: E402
+from geyer_env.simulation import Simulation  # noqa: E402
+from geyer_env.summary import package_versions, summarize  # noqa: E402
+
+SPEED = 1.3  # m/s, the target speed and the speed the reference is interpolated to
+CURVES = ("hip_flexion_deg", "knee_flexion_deg", "ankle_dorsiflexion_deg", "grf_vertical_BW")
+MOMENTS = ("knee_extension_moment_Nm_per_kg", "hip_extension_moment_Nm_per_kg")
+#: The issue's targets for young-1.3: (measure, low, high); None = unbounded.
+TARGETS = (
+    ("speed_m_s", 1.25, 1.35),
+    ("cadence_steps_per_min", 100.0, 122.0),
+    ("stance_pct", 58.0, 64.0),
+    ("double_support_pct", 18.0, 28.0),
+    ("stance_knee_peak_deg", 8.0, 25.0),
+    ("stance_knee_min_deg", 2.0, None),
+    ("swing_knee_peak_deg", 50.0, 72.0),
+    ("hip_range_deg", 35.0, 55.0),
+    ("peak_grf_BW", None, 1.5),
+    ("hip_flexion_deg_r", 0.95, None), ("hip_flexion_deg_rmse", None, 7.0),
+    ("knee_flexion_deg_r", 0.95, None), ("knee_flexion_deg_rmse", None, 7.0),
+    ("ankle_dorsiflexion_deg_r", 0.8, None), ("ankle_dorsiflexion_deg_rmse", None, 6.0),
+    ("grf_vertical_BW_r", 0.95, None), ("grf_vertical_BW_rmse", None, 0.12),
+    ("knee_extension_moment_Nm_per_kg_r", 0.5, None),
+    ("hip_extension_moment_Nm_per_kg_r", 0.8, None),
+)
+
+
+def reference_at(speed: float = SPEED) -> rf.Reference:
+    """Schreiber 2019 adults' C4 and C5 mean curves and SDs interpolated linearly to ``speed``
+    (extrapolated beyond their speeds), with the interpolated spatio-temporal scalars."""
+    root = rf.default_root() / "schreiber2019"
+    conds = rf.read_conditions(root / "scalars_summary_by_condition.csv")
+    a, b = rf.load_tidy(root / "tidy_C4_self_selected.csv"), rf.load_tidy(root / "tidy_C5_fast.csv")
+    va, vb = conds["C4"]["speed_m_s"], conds["C5"]["speed_m_s"]
+    w = (speed - va) / (vb - va)
+    curves = {k: ((1 - w) * a.curves[k][0] + w * b.curves[k][0],
+                  (1 - w) * a.curves[k][1] + w * b.curves[k][1])
+              for k in a.curves if k in b.curves}
+    ref = rf.Reference(name=f"schreiber2019 C4-C5 at {speed:g} m/s", path=root, curves=curves)
+    ref.condition = {"condition": f"C4/C5 interpolated, w = {w:.3f}",
+                     **{k: (1 - w) * conds["C4"][k] + w * conds["C5"][k]
+                        for k in conds["C4"] if k in conds["C5"]}}
+    return ref
+
+
+def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dict:
+    """Walk ``params`` for ``walk`` s and measure it against the issue's targets."""
+    p = pr.load(params)
+    sim = Simulation(p, conditions=resolve_conditions(conditions))
+    res = sim.run(walk, record=True, record_every=10)
+    summary = summarize(res, sim.biped.body_weight)
+    summary["params_name"] = p.name
+    a = Analysis(result_run(res, summary, sim.biped.body_mass))
+    st = a.spatiotemporal
+    toe = float(a.curves.toe_off_pct["both"])
+    pct = np.arange(101)
+    knee = a.curves.mean("knee_flexion_deg", "both")
+    hip = a.curves.mean("hip_flexion_deg", "both")
+    grf = a.curves.mean("grf_vertical_BW", "both")
+    stance = pct <= toe
+    out = {
+        "params": params, "name": p.name, "fell": bool(res.fell),
+        "foot_contact": p.options["foot_contact"],
+        "speed_m_s": st["speed_m_s"], "cadence_steps_per_min": st["cadence_steps_per_min"],
+        "step_length_m": st["step_length_m"], "stance_pct": st["stance_pct"],
+        "double_support_pct": st["double_support_pct"],
+        "stance_knee_peak_deg": float(knee[:26].max()),
+        "stance_knee_min_deg": float(knee[stance].min()),
+        "swing_knee_peak_deg": float(knee[~stance].max()),
+        "hip_range_deg": float(hip.max() - hip.min()),
+        # the largest vertical GRF of either foot over the analysed strides, every step
+        "peak_grf_BW": float(res.load_full[int(round(a.cycles[0][0].t_start / res.dt)):].max()),
+        "peak_grf_mean_cycle_BW": float(grf.max()),
+        "ankle_at_5pct_deg": float(a.curves.mean("ankle_dorsiflexion_deg", "both")[5]),
+        "cost_of_transport_wang_J_per_kg_m": summary.get("cost_of_transport_wang_J_per_kg_m"),
+        "n_cycles": st["n_cycles"],
+    }
+    scores = rf.score_curves(a.curves, ref)
+    for var in CURVES + MOMENTS:
+        out[f"{var}_r"] = scores[var]["r"]
+        out[f"{var}_rmse"] = scores[var]["rms"]
+    out["targets_met"] = {name: met(out[name], lo, hi) for name, lo, hi in TARGETS}
+    out["n_targets_met"] = sum(out["targets_met"].values())
+    out["curves"] = {var: a.curves.mean(var, "both").round(4).tolist() for var in CURVES}
+    return out
+
+
+def met(value, lo, hi) -> bool:
+    return value is not None and (lo is None or value >= lo) and (hi is None or value <= hi)
+
+
+def convergence(study_name: str, storage_dir: Path) -> dict:
+    """Best-so-far fitness over the complete trials of a study, its size and wall time."""
+    import optuna
+
+    storage = f"sqlite:///{storage_dir / (study_name + '.db')}"
+    study = optuna.load_study(study_name=study_name, storage=storage)
+    done = sorted((t for t in study.trials if t.value is not None), key=lambda t: t.number)
+    values = np.array([t.value for t in done])
+    best = np.maximum.accumulate(values)
+    starts = [t.datetime_start for t in study.trials if t.datetime_start]
+    ends = [t.datetime_complete for t in study.trials if t.datetime_complete]
+    wall = (max(ends) - min(starts)).total_seconds() if ends else 0.0
+    top = max(done, key=lambda t: (t.value, -t.number))
+    a = study.user_attrs
+    return {"study": study_name, "objective": a.get("objective"), "trials": len(study.trials),
+            "complete": len(done), "wall_s": wall,
+            "trials_per_s": len(done) / wall if wall else None,
+            "best": float(best[-1]), "best_trial": top.number,
+            "best_terms": top.user_attrs.get("terms"),
+            "start_options": a.get("start_options"), "seed": a.get("seed"),
+            "converged": a.get("converged"),
+            "best_so_far": [[int(i), float(v)] for i, v in enumerate(best)
+                            if i == 0 or best[i] != best[i - 1] or i == len(best) - 1]}
+
+
+def curves_figure(path: Path, rows: list[dict], ref: rf.Reference) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 4, figsize=(15, 3.6))
+    pct = np.arange(101)
+    for ax, var in zip(axes, CURVES, strict=True):
+        mean, sd = ref.curves[var]
+        ax.fill_between(pct, mean - sd, mean + sd, color="0.8", label="adults ±1 SD")
+        ax.plot(pct, mean, color="0.4", lw=1)
+        for r in rows:
+            ax.plot(pct, r["curves"][var], lw=1.4, label=r["name"])
+        ax.set_title(var)
+        ax.set_xlabel("% gait cycle")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def convergence_figure(path: Path, studies: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for s in studies:
+        x, y = zip(*s["best_so_far"], strict=True)
+        ax.step(x, y, where="post", label=f"{s['study']} ({s['complete']} trials, "
+                f"{s['wall_s'] / 3600:.1f} h)")
+    ax.set_xlabel("complete trials")
+    ax.set_ylabel("best fitness so far")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sets", nargs="*", default=["young-1.3", "default"])
+    p.add_argument("--studies", nargs="*", default=[])
+    p.add_argument("--storage-dir", default="runs/studies")
+    p.add_argument("--walk", type=float, default=60.0)
+    p.add_argument("--out", default=str(REPO / "experiments"))
+    a = p.parse_args(argv)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    ref = reference_at(SPEED)
+    rows = [measure(s, a.walk, ref) for s in a.sets]
+    studies = [convergence(s, Path(a.storage_dir)) for s in a.studies]
+    for r in rows:
+        print(f"{r['name']:28s} {r['speed_m_s']:.3f} m/s {r['cadence_steps_per_min']:.1f}/min "
+              f"stance knee {r['stance_knee_peak_deg']:.1f} (min {r['stance_knee_min_deg']:.1f})"
+              f" swing knee {r['swing_knee_peak_deg']:.1f} hip {r['hip_range_deg']:.1f} "
+              f"GRF {r['peak_grf_BW']:.2f} BW; targets {r['n_targets_met']}/{len(TARGETS)}")
+    for s in studies:
+        print(f"{s['study']}: {s['complete']} trials in {s['wall_s']:.0f} s, best {s['best']:.4f}"
+              f" (trial {s['best_trial']}), converged: {bool(s['converged'])}")
+    (out / "human_gait.json").write_text(json.dumps({
+        "reference": {"name": ref.name, **{k: v for k, v in ref.condition.items()
+                                          if not k.endswith("_n")}},
+        "walk_s": a.walk, "targets": [list(t) for t in TARGETS], "sets": rows,
+        "studies": studies, "versions": package_versions()}, indent=1) + "\n")
+    curves_figure(out / "human_gait_curves.png", rows, ref)
+    if studies:
+        convergence_figure(out / "human_gait_convergence.png", studies)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
