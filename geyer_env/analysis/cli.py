@@ -15,7 +15,7 @@ import sys
 
 from geyer_env.cliargs import positive
 
-COMMANDS = ("analyze", "compare", "render")
+COMMANDS = ("analyze", "compare", "compare-pairs", "render")
 
 
 def _skip(text: str) -> int:
@@ -54,6 +54,18 @@ def add_subcommands(sub) -> None:
     c.add_argument("--out", default=None, help="folder of the overlay figures and trends.json "
                    "(default RUN_B/compare_<RUN_A name>)")
     c.add_argument("--no-figures", action="store_true", help="skip the overlay figures")
+
+    q = sub.add_parser("compare-pairs", help="the 23 ageing trends over several young/aged "
+                       "pairs (seeds): per trend how many pairs confirm it and its mean effect "
+                       "in units of the young runs' spread")
+    q.add_argument("--pair", nargs=2, action="append", required=True,
+                   metavar=("YOUNG", "AGED"), help="a young run and its aged run (repeat)")
+    q.add_argument("--json", action="store_true", help="print the result as JSON")
+    q.add_argument("--reference", default=None, metavar="DIR",
+                   help="reference folder holding aging/boyer2017_trends.csv "
+                   "(default: the packaged reference data)")
+    q.add_argument("--skip-strides", type=_skip, default=3,
+                   help="strides of each leg dropped at the start (default 3)")
 
     r = sub.add_parser("render", help="video of a recorded walk (MuJoCo, or --stick)")
     r.add_argument("run_dir", metavar="RUN_DIR", help="folder written by geyer-gait simulate")
@@ -101,6 +113,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare_pairs(args: argparse.Namespace) -> int:
+    from geyer_env.analysis.robust_trends import format_table, robust_trends
+
+    res = robust_trends([tuple(p) for p in args.pair], reference=args.reference,
+                        skip_strides=args.skip_strides)
+    print(json.dumps(res) if args.json else format_table(res))
+    return 0
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     from geyer_env.analysis.video import render
 
@@ -111,8 +132,9 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the parsed ``analyze``, ``compare`` or ``render`` command; returns the exit status."""
-    return {"analyze": cmd_analyze, "compare": cmd_compare,
+    """Run the parsed ``analyze``, ``compare``, ``compare-pairs`` or ``render`` command; returns
+    the exit status."""
+    return {"analyze": cmd_analyze, "compare": cmd_compare, "compare-pairs": cmd_compare_pairs,
             "render": cmd_render}[args.command](args)
 
 
