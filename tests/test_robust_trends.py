@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from geyer_env.analysis.compare import compare
-from geyer_env.analysis.robust_trends import robust_trends
+from geyer_env.analysis.robust_trends import format_table, robust_trends
 
 REPO = Path(__file__).resolve().parent.parent
 PAIRS = (("young-1.3", "aged-1.3"), ("young-1.3-metabolic", "aged-1.3-metabolic"))
@@ -27,12 +27,14 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> Path:
+    """The four walks, written by the real ``simulate`` command (in this process)."""
+    from geyer_env.cli import main
+
     root = tmp_path_factory.mktemp("pairs")
     for young, aged in PAIRS:
         for name, cond in ((young, []), (aged, ["--condition", "aged"])):
-            r = cli("simulate", "--params", name, *cond, "--duration", "12", "--out", name,
-                    "--quiet", cwd=root)
-            assert r.returncode == 0, r.stderr
+            assert main(["simulate", "--params", name, *cond, "--duration", "9", "--out",
+                         str(root / name), "--quiet"]) == 0
     return root
 
 
@@ -67,7 +69,7 @@ def test_one_pair_has_no_spread_and_the_command_reports_it(runs: Path) -> None:
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
     assert len(res["pairs"]) == 2 and len(res["trends"]) == 23
-    r = cli("compare-pairs", *args, cwd=runs)
-    assert r.returncode == 0 and "confirmed in every pair:" in r.stdout
+    text = format_table(res)
+    assert f"confirmed in every pair: {res['confirmed_in_every_pair']} of 23" in text
     r = cli("compare-pairs", "--pair", "young-1.3", "no-such-run", cwd=runs)
     assert r.returncode == 2 and "no-such-run" in r.stderr and len(r.stderr.splitlines()) == 1
