@@ -187,6 +187,10 @@ def convergence_figure(path: Path, studies: list[dict]) -> None:
         x, y = zip(*s["best_so_far"], strict=True)
         ax.step(x, y, where="post", label=f"{s['study']} ({s['complete']} trials, "
                 f"{s['wall_s'] / 3600:.1f} h)")
+    # the start set scores far below the optima: show the climb after the first trials
+    late = [v for s in studies for i, v in s["best_so_far"] if i >= 100]
+    if late:
+        ax.set_ylim(min(late) - 0.1, max(late) + 0.05)
     ax.set_xlabel("complete trials")
     ax.set_ylabel("best fitness so far")
     ax.legend(fontsize=8)
