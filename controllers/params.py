@@ -3,7 +3,7 @@
 A parameter file has two tables::
 
     [reflex]            # the 22 gains and offsets of GH10 Table I (names and units below)
-    G_SOL = 1.2
+    G_SOL = 1.2         # and, for the rf_bfsh muscle set, the swing-knee gains (KNEE)
     ...
     [options]           # model choices on points the GH10 sources leave open (README)
     hfl_length_rectified = false
@@ -69,6 +69,31 @@ REFLEX: dict[str, Spec] = {
 REFLEX_NAMES: tuple[str, ...] = tuple(REFLEX)
 #: Index of each reflex parameter in the compiled vector.
 R = {name: i for i, name in enumerate(REFLEX_NAMES)}
+
+#: Swing-knee reflexes of the rf_bfsh muscle set (``[options] muscle_set = "rf_bfsh"``), not in
+#: GH10; given in the [reflex] table like Table I's. The GH10 set ignores them. Modules after
+#: Song & Geyer 2015 (J Physiol 593:3493): RF, a swing length reflex (``rf_swing_law =
+#: "length"``, as GH10's HFL) or a brake on knee flexion (``"knee_velocity"``, their knee-holding
+#: module); BFSH, excited with HAM in late swing from HAM's force (``bfsh_swing_law =
+#: "ham_force"``, their leg-stopping module) or a brake on knee extension
+#: (``"knee_velocity"``). Each law's terms are rectified; in stance both muscles take S0.
+#: Defaults: the values of the shipped gh2010-rf-bfsh set (tuned by hand, docs/model.md).
+KNEE: dict[str, Spec] = {
+    "G_RF": Spec(2.0, 0.0, 100.0, "1/l_opt",
+                 "RF length feedback gain (swing): G_RF [l_RF - l_off_RF]+"),
+    "l_off_RF": Spec(1.0, 0.0, 2.0, "l_opt", "RF length offset"),
+    "G_RF_knee_v": Spec(0.1, 0.0, 10.0, "s/rad",
+                        "RF gain on the knee's flexion rate (swing, knee_velocity law)"),
+    "G_BFSH": Spec(1.0, 0.0, 100.0, "1/F_max",
+                   "BFSH gain on HAM's force (swing): G_BFSH [F_HAM - F_off_BFSH]+"),
+    "F_off_BFSH": Spec(0.0, 0.0, 1.0, "F_max", "HAM force offset of the BFSH law"),
+    "G_BFSH_knee_v": Spec(0.1, 0.0, 10.0, "s/rad",
+                          "BFSH gain on the knee's extension rate (swing, knee_velocity law)"),
+}
+KNEE_NAMES: tuple[str, ...] = tuple(KNEE)
+#: Index of each swing-knee gain in the controller vector (after the 22 of Table I).
+K = {name: len(REFLEX_NAMES) + i for i, name in enumerate(KNEE_NAMES)}
+K_G_RF, K_L_OFF_RF, K_G_RF_V, K_G_BFSH, K_F_OFF_BFSH, K_G_BFSH_V = (K[n] for n in KNEE_NAMES)
 
 #: Pre-stimulation of every muscle outside the stance values S0_VAS and S0_BAL.
 S0 = 0.01
@@ -142,13 +167,25 @@ OPTIONS: dict[str, Choice] = {
     "initial_trunk_pitch_deg": Choice(
         0.0, (-30.0, 30.0), "trunk pitch of the initial state [deg], forward positive",
         numeric=True),
+    "muscle_set": Choice(
+        "gh2010", ("gh2010", "rf_bfsh"),
+        "the muscles per leg: GH2010's seven (the thesis' model), or nine with rectus femoris "
+        "and biceps femoris short head and their swing-knee reflexes (geyer_env.muscles)"),
+    "rf_swing_law": Choice(
+        "length", ("length", "knee_velocity"),
+        "rf_bfsh set: RF in swing from its own length (G_RF, l_off_RF) or from the knee's "
+        "flexion rate (G_RF_knee_v)"),
+    "bfsh_swing_law": Choice(
+        "ham_force", ("ham_force", "knee_velocity"),
+        "rf_bfsh set: BFSH in swing from HAM's force (G_BFSH, F_off_BFSH) or from the knee's "
+        "extension rate (G_BFSH_knee_v)"),
 }
 
 # Positions of the options in the compiled option vector (enumerations as small integers).
 O_HFL_RECT, O_TA_RECT, O_TRAILING, O_GATING, O_S0_IN_GATE, O_KLEAN_SIGN, O_GLU_KP, O_STANCE_DELAY, \
     O_LOAD_FILTER, O_CONTRA_DELAY, O_DELAY_INIT, O_LIMIT_CAP, O_SWING_RET, O_THETA0, \
-    O_HAM_RECT, O_LEAD_DRIVE, O_FOOT_CONTACT = range(17)
-N_OPTIONS = 17
+    O_HAM_RECT, O_LEAD_DRIVE, O_FOOT_CONTACT, O_MUSCLE_SET, O_RF_LAW, O_BFSH_LAW = range(20)
+N_OPTIONS = 20
 
 
 @dataclass(frozen=True)
@@ -164,6 +201,21 @@ class ReflexParams:
     #: Table I; "options": the documented option defaults); said on the command line and kept
     #: in summary.json as ``params_defaulted_tables``
     defaulted: tuple[str, ...] = ()
+    #: the swing-knee gains (KNEE) of the rf_bfsh muscle set; defaults where a file has none
+    knee: dict[str, float] = field(default_factory=lambda: {k: s.value for k, s in KNEE.items()})
+
+    @property
+    def n_muscles(self) -> int:
+        """Muscles of both legs in this set's model: 14 (gh2010) or 18 (rf_bfsh)."""
+        return 14 if self.options["muscle_set"] == "gh2010" else 18
+
+    def controller_vector(self) -> np.ndarray:
+        """What the compiled controller reads: the 22 reflex values, and with the rf_bfsh set
+        the swing-knee gains after them (KNEE_NAMES order), float64."""
+        v = self.reflex_vector()
+        if self.n_muscles == 14:
+            return v
+        return np.concatenate([v, [self.knee[n] for n in KNEE_NAMES]])
 
     def defaulted_note(self) -> str:
         """One line saying what a file without some tables applies ("" if it had both)."""
@@ -197,14 +249,17 @@ class ReflexParams:
         v[O_LEAD_DRIVE] = float(o["lead_leg_hip_drive"])
         # read when the model is built (Simulation), kept here so the vector names every option
         v[O_FOOT_CONTACT] = OPTIONS["foot_contact"].allowed.index(o["foot_contact"])
+        v[O_MUSCLE_SET] = OPTIONS["muscle_set"].allowed.index(o["muscle_set"])
+        v[O_RF_LAW] = OPTIONS["rf_swing_law"].allowed.index(o["rf_swing_law"])
+        v[O_BFSH_LAW] = OPTIONS["bfsh_swing_law"].allowed.index(o["bfsh_swing_law"])
         return v
 
     def with_values(self, **changes: Any) -> ReflexParams:
         """A copy with some reflex values or options replaced (validated)."""
-        reflex = dict(self.reflex)
+        reflex = dict(self.reflex) | dict(self.knee)
         options = dict(self.options)
         for k, val in changes.items():
-            if k in REFLEX:
+            if k in REFLEX or k in KNEE:
                 reflex[k] = val
             elif k in OPTIONS:
                 options[k] = val
@@ -214,14 +269,22 @@ class ReflexParams:
             from_mapping({"reflex": reflex, "options": options}, name=self.name,
                          source=self.source), defaulted=self.defaulted)
 
+    def knee_written(self) -> bool:
+        """Whether the swing-knee gains belong in this set's file and record: with the rf_bfsh
+        muscle set, or when a GH10 set was given values other than the defaults."""
+        return self.n_muscles == 18 or any(self.knee[k] != s.value for k, s in KNEE.items())
+
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "reflex": dict(self.reflex), "options": dict(self.options)}
+        reflex = dict(self.reflex) | (dict(self.knee) if self.knee_written() else {})
+        return {"name": self.name, "reflex": reflex, "options": dict(self.options)}
 
     def to_toml(self, header: str = "") -> str:
         """TOML text that ``load`` reads back to the same set."""
         lines = [f"# {line}" for line in header.splitlines()] if header else []
         lines.append("[reflex]")
         lines += [f"{k} = {_toml_value(self.reflex[k])}" for k in REFLEX_NAMES]
+        if self.knee_written():
+            lines += [f"{k} = {_toml_value(self.knee[k])}" for k in KNEE_NAMES]
         lines.append("")
         lines.append("[options]")
         lines += [f"{k} = {_toml_value(self.options[k])}" for k in OPTIONS]
@@ -273,13 +336,20 @@ def from_mapping(data: dict[str, Any], name: str = "custom", source: str = "") -
         raise ConfigError(f"{where}[reflex] and [options] must be tables")
     reflex: dict[str, float] = {}
     for key in reflex_in:
-        if key not in REFLEX:
+        if key not in REFLEX and key not in KNEE:
             raise ConfigError(f"{where}unknown reflex parameter '{key}'; known: "
-                              f"{', '.join(REFLEX_NAMES)}")
+                              f"{', '.join(REFLEX_NAMES + KNEE_NAMES)}")
     for key, spec in REFLEX.items():
         try:
             reflex[key] = _check_number("reflex", key, reflex_in.get(key, spec.value),
                                         spec.lo, spec.hi)
+        except ConfigError as e:
+            raise ConfigError(f"{where}{e}") from None
+    knee: dict[str, float] = {}
+    for key, spec in KNEE.items():
+        try:
+            knee[key] = _check_number("reflex", key, reflex_in.get(key, spec.value),
+                                      spec.lo, spec.hi)
         except ConfigError as e:
             raise ConfigError(f"{where}{e}") from None
     options: dict[str, Any] = {}
@@ -305,7 +375,7 @@ def from_mapping(data: dict[str, Any], name: str = "custom", source: str = "") -
             options[key] = val
     meta = data.get("meta", {})
     return ReflexParams(reflex=reflex, options=options, name=name, source=source,
-                        meta=dict(meta) if isinstance(meta, dict) else {})
+                        meta=dict(meta) if isinstance(meta, dict) else {}, knee=knee)
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
@@ -321,9 +391,9 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     name, raw = name.strip(), raw.strip()
     if not sep or not name or not raw:
         raise ConfigError(f"--set {text!r}: expected NAME=VALUE, e.g. G_TA=2.0")
-    if name not in REFLEX and name not in OPTIONS:
-        raise ConfigError(f"--set {name}: unknown parameter; reflex: {', '.join(REFLEX_NAMES)}; "
-                          f"options: {', '.join(OPTIONS)}")
+    if name not in REFLEX and name not in KNEE and name not in OPTIONS:
+        raise ConfigError(f"--set {name}: unknown parameter; reflex: "
+                          f"{', '.join(REFLEX_NAMES + KNEE_NAMES)}; options: {', '.join(OPTIONS)}")
     try:
         value: Any = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:

@@ -8,6 +8,9 @@ inside the fast simulation kernel and behind :class:`ReflexPolicy`, the Gymnasiu
 Delays (GH10 round-trip values): 20 ms for the ankle muscles' signals (F_SOL, F_GAS, l_TA),
 10 ms for the knee (F_VAS, knee angle and rate), 5 ms for the hip and trunk (F_HAM, F_GLU,
 l_HFL, l_HAM, theta, dtheta, leg load, and the hip rate of the ``swing_retraction_drive`` option).
+With the rf_bfsh muscle set, RF's length is a hip-level signal (5 ms, as HAM's and HFL's, the
+other thigh muscles that span the hip), BFSH reads HAM's force (5 ms) and both read the knee
+rate on its 10 ms line.
 A delay of n = round(delay/dt) steps returns at step k the sample written at step k - n.
 Ground-force signals already arrive one step late (the contact solve of a step is known after
 it), so their buffers hold one step less and their total delay is exactly the nominal one.
@@ -22,12 +25,12 @@ import numpy as np
 from geyer_env import observation as ob
 from geyer_env.compiled import step_jit
 from geyer_env.controllers import params as pr
-from geyer_env.muscles import GAS, GLU, HAM, HFL, SOL, TA, VAS
+from geyer_env.muscles import GAS, GLU, HAM, HFL, N_MUSCLES, SOL, TA, VAS
 
 # Delayed signals per leg (rows of the ring buffer).
 D_F_SOL, D_F_GAS, D_L_TA, D_F_VAS, D_PHI_K, D_DPHI_K, D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, \
-    D_THETA, D_DTHETA, D_LOAD, D_GRF, D_STANCE, D_DPHI_H = range(16)
-N_SIGNALS = 16
+    D_THETA, D_DTHETA, D_LOAD, D_GRF, D_STANCE, D_DPHI_H, D_L_RF = range(17)
+N_SIGNALS = 17
 
 # Gait state vector (float64).
 G_STANCE = 0        # 2: delayed stance flags used by the reflexes (right, left)
@@ -64,7 +67,7 @@ def delay_steps(dt: float, options: np.ndarray, grf_lag: int = 1,
     n = np.zeros(N_SIGNALS, dtype=np.int64)
     n[[D_F_SOL, D_F_GAS, D_L_TA]] = long_n
     n[[D_F_VAS, D_PHI_K, D_DPHI_K]] = mid_n
-    n[[D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, D_THETA, D_DTHETA, D_DPHI_H]] = short_n
+    n[[D_F_HAM, D_F_GLU, D_L_HFL, D_L_HAM, D_THETA, D_DTHETA, D_DPHI_H, D_L_RF]] = short_n
     # Ground-force signals may arrive late already.
     n[D_LOAD] = max(short_n - grf_lag, 0)
     n[D_GRF] = max(round(options[pr.O_CONTRA_DELAY] * 1e-3 * f / dt) - grf_lag, 0)
@@ -108,12 +111,16 @@ def _clip_stim(x: float) -> float:
 def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.ndarray,
                 bw_over_hat_weight: float, bw: float, n: np.ndarray, buf: np.ndarray,
                 gait: np.ndarray, stim: np.ndarray) -> None:
-    """One controller step: push sensors, update the gait state, write 14 stimulations.
+    """One controller step: push sensors, update the gait state, write 14 (or 18)
+    stimulations.
 
     ``obs``: observation vector (see geyer_env.observation); ``t``: time [s]; ``rp``: reflex
-    parameters in REFLEX_NAMES order; ``ro``: option vector; ``bw_over_hat_weight``: body
-    weight / HAT weight; ``bw``: body weight [N]. ``stim`` receives S in [0.01, 1].
+    parameters in REFLEX_NAMES order (ReflexParams.controller_vector: with 18 muscles the
+    swing-knee gains KNEE_NAMES follow); ``ro``: option vector; ``bw_over_hat_weight``: body
+    weight / HAT weight; ``bw``: body weight [N]. ``stim`` receives S in [0.01, 1]; its length
+    says the muscle set (18: RF and BFSH at 14 + 2 leg + 0, 1, their laws in :func:`_knee`).
     """
+    extra = stim.shape[0] > N_MUSCLES
     L = buf.shape[2]
     head = int(gait[G_HEAD])
     s0 = 0.01
@@ -147,6 +154,8 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
         b[D_GRF, head] = obs[ob.GRF + leg]
         b[D_STANCE, head] = 1.0 if obs[ob.LOAD + leg] > contact_bw else 0.0
         b[D_DPHI_H, head] = obs[ob.DPHI + 3 * leg + 2]
+        if extra:
+            b[D_L_RF, head] = obs[ob.L_X + 2 * leg]
         if gait[G_STARTED] == 0.0 and ro[pr.O_DELAY_INIT] == 1.0:
             for k in range(N_SIGNALS):
                 for j in range(L):
@@ -268,16 +277,46 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
                 stim[o + GLU] += ro[pr.O_SWING_RET]
         for m in range(7):
             stim[o + m] = _clip_stim(stim[o + m])
+        if extra:
+            x = N_MUSCLES + 2 * leg
+            if gait[G_STANCE + leg] > 0.5:
+                stim[x] = s0
+                stim[x + 1] = s0
+            else:
+                rf, bfsh = _knee(delayed(leg, D_L_RF), delayed(leg, D_F_HAM),
+                                 delayed(leg, D_DPHI_K), rp, ro)
+                stim[x] = _clip_stim(s0 + rf)
+                stim[x + 1] = _clip_stim(s0 + bfsh)
 
     gait[G_HEAD] = (head + 1) % L
     gait[G_STARTED] = 1.0
     gait[G_TIME] = t + dt
 
 
+@step_jit
+def _knee(l_rf: float, f_ham: float, dphi_k: float, rp: np.ndarray, ro: np.ndarray) -> tuple:
+    """Swing drives of (RF, BFSH) above S0 from delayed signals: RF's length l_RF [l_opt],
+    HAM's force F_HAM [F_max], the knee rate dphi_k [rad/s] (Geyer sign: > 0 extending).
+
+    RF: ``rf_swing_law`` "length": G_RF [l_RF - l_off_RF]+; "knee_velocity":
+    G_RF_knee_v [-dphi_k]+ (brakes knee flexion). BFSH: ``bfsh_swing_law`` "ham_force":
+    G_BFSH [F_HAM - F_off_BFSH]+ (with HAM, stops the leg in late swing); "knee_velocity":
+    G_BFSH_knee_v [dphi_k]+ (brakes knee extension)."""
+    if ro[pr.O_RF_LAW] == 0.0:
+        rf = rp[pr.K_G_RF] * _pos(l_rf - rp[pr.K_L_OFF_RF])
+    else:
+        rf = rp[pr.K_G_RF_V] * _pos(-dphi_k)
+    if ro[pr.O_BFSH_LAW] == 0.0:
+        bfsh = rp[pr.K_G_BFSH] * _pos(f_ham - rp[pr.K_F_OFF_BFSH])
+    else:
+        bfsh = rp[pr.K_G_BFSH_V] * _pos(dphi_k)
+    return rf, bfsh
+
+
 class ReflexPolicy:
     """The GH10 reflex controller as a policy on the Gymnasium observation.
 
-    ``policy(obs)`` returns the 14 stimulations for the current step and advances the
+    ``policy(obs)`` returns the 14 (18 with the rf_bfsh set) stimulations for the current step and advances the
     controller's delay lines by one time step, so call it exactly once per environment step
     (frame_skip 1). Driving ``geyer_env/Walker-v0`` with it reproduces the fast simulation path
     exactly.
@@ -288,8 +327,9 @@ class ReflexPolicy:
         self.params = params
         self.dt = float(dt)
         self.delay_factor = float(delay_factor)
-        self.rp = params.reflex_vector()
+        self.rp = params.controller_vector()
         self.ro = params.option_vector()
+        self.n_muscles = params.n_muscles
         self.bw = float(body_weight)
         self.bw_over_hat = float(body_weight / hat_weight)
         self.grf_lag = grf_lag
@@ -303,7 +343,7 @@ class ReflexPolicy:
         self.step_index = 0
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        stim = np.empty(14)
+        stim = np.empty(self.n_muscles)
         t = self.step_index * self.dt
         reflex_step(np.ascontiguousarray(obs, dtype=np.float64), t, self.dt, self.rp, self.ro,
                     self.bw_over_hat, self.bw, self.n, self.buf, self.gait, stim)

@@ -66,10 +66,9 @@ from geyer_env import paths
 from geyer_env.compiled import step_jit
 from geyer_env.errors import ConfigError
 from geyer_env.muscles import (
-    LEGS,
+    EXTRA_MUSCLES,
     MUSCLES,
     N_MUSCLES,
-    N_PER_LEG,
     P_EPS_REF,
     P_FMAX,
     P_LOPT,
@@ -79,6 +78,8 @@ from geyer_env.muscles import (
     P_TAU_DEACT,
     P_VMAX,
     P_W_PE,
+    index_of,
+    name_of,
 )
 
 #: Muscle groups a ``target`` may name (both legs' muscles are picked by ``side``).
@@ -91,6 +92,16 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "hip_extensors": ("GLU", "HAM"),
     "hip_flexors": ("HFL",),
 }
+#: What a group also takes in a model with the rf_bfsh muscle set (muscle_set = "rf_bfsh"):
+#: RF extends the knee and flexes the hip, BFSH flexes the knee.
+GROUP_EXTRAS: dict[str, tuple[str, ...]] = {
+    "all": EXTRA_MUSCLES,
+    "knee_extensors": ("RF",),
+    "knee_flexors": ("BFSH",),
+    "hip_flexors": ("RF",),
+}
+#: Every muscle name a target may give (RF and BFSH only act in the rf_bfsh set).
+TARGET_MUSCLES: tuple[str, ...] = MUSCLES + EXTRA_MUSCLES
 SIDES: dict[str, tuple[int, ...]] = {"r": (0,), "l": (1,), "both": (0, 1)}
 JOINT_NAMES = ("ankle", "knee", "hip")
 MAX_PUSH = 8
@@ -272,7 +283,10 @@ def shipped() -> list[str]:
     return sorted(p.stem for p in conditions_dir().glob("*.toml"))
 
 
-def _muscle_indices(where: str, target: Any, side: str) -> list[int]:
+def _muscle_indices(where: str, target: Any, side: str, n_muscles: int = N_MUSCLES) -> list[int]:
+    """Both-legs indices (muscles.muscle_index) a target picks in a model of ``n_muscles``:
+    a group takes GROUP_EXTRAS too with 18; a muscle named is picked whatever the model
+    (ConditionSet.check_muscles refuses RF/BFSH on a 14-muscle model)."""
     names = [target] if isinstance(target, str) else target
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         raise ConfigError(f"{where}.target must be a muscle or group name or a list of them, "
@@ -280,22 +294,22 @@ def _muscle_indices(where: str, target: Any, side: str) -> list[int]:
     picked: list[int] = []
     for n in names:
         if n in GROUPS:
-            ms = GROUPS[n]
-        elif n in MUSCLES:
+            ms = GROUPS[n] + (GROUP_EXTRAS.get(n, ()) if n_muscles > N_MUSCLES else ())
+        elif n in TARGET_MUSCLES:
             ms = (n,)
         else:
             raise ConfigError(f"{where}.target: unknown muscle or group '{n}'; allowed: "
-                              f"{', '.join(MUSCLES)}, {', '.join(GROUPS)}")
+                              f"{', '.join(TARGET_MUSCLES)}, {', '.join(GROUPS)}")
         for leg in SIDES[side]:
             for m in ms:
-                i = leg * N_PER_LEG + MUSCLES.index(m)
+                i = index_of(m, leg)
                 if i not in picked:
                     picked.append(i)
     return sorted(picked)
 
 
 def _label(i: int) -> str:
-    return f"{MUSCLES[i % N_PER_LEG]}_{LEGS[i // N_PER_LEG]}"
+    return "_".join(name_of(i))
 
 
 @dataclass(frozen=True)
@@ -430,12 +444,12 @@ class KernelConditions:
     ring: int  # length of the hyper-reflex ring buffer
 
     def new_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Fresh (state vector, hyper-reflex ring buffer (3, 14, ring))."""
+        """Fresh (state vector, hyper-reflex ring buffer (3, 14 or 18 muscles, ring))."""
         cst = np.zeros(N_CS)
         cst[CS_PREV:CS_PREV + 2] = -1.0
         cst[CS_OFF:CS_OFF + 2] = -1.0
         cst[CS_HS:CS_HS + 2] = -1.0
-        return cst, np.zeros((3, N_MUSCLES, self.ring))
+        return cst, np.zeros((3, self.cmus.shape[1], self.ring))
 
 
 def _canonical_product(values: list[float]) -> float:
@@ -491,9 +505,26 @@ class ConditionSet:
                               f"{b!r} (condition '{wb}'); an explicit value may be given once")
         return values[0][0] if values else None
 
-    def _combine(self) -> dict[str, Any]:
-        if "combined" in self._cache:
-            return self._cache["combined"]
+    def check_muscles(self, n_muscles: int) -> None:
+        """Refuse (ConfigError) a condition that names RF or BFSH for a 14-muscle model."""
+        if n_muscles > N_MUSCLES:
+            return
+        for c in self.conditions:
+            for table in ("muscles", "spasticity"):
+                for e in c.fields.get(table, []):
+                    names = [e["target"]] if isinstance(e["target"], str) else e["target"]
+                    extra = [n for n in names if n in EXTRA_MUSCLES]
+                    if extra:
+                        raise ConfigError(
+                            f"condition '{c.name}': [{table}] targets {', '.join(extra)}, which "
+                            "the gh2010 muscle set does not have; allowed: a set with "
+                            "[options] muscle_set = \"rf_bfsh\", or a target among "
+                            f"{', '.join(MUSCLES)}, {', '.join(GROUPS)}")
+
+    def _combine(self, n_muscles: int = N_MUSCLES) -> dict[str, Any]:
+        key = "combined" if n_muscles == N_MUSCLES else f"combined{n_muscles}"
+        if key in self._cache:
+            return self._cache[key]
         factors: dict[tuple[int, int], list[float]] = {}
         spas: dict[tuple[str, int], list[tuple[Any, str]]] = {}
         delay: list[float] = []
@@ -506,14 +537,14 @@ class ConditionSet:
                 delay.append(f["neural"]["delay_factor"])
             for n, e in enumerate(f.get("muscles", [])):
                 idx = _muscle_indices(f"condition '{c.name}': muscles[{n}]", e["target"],
-                                      e["side"])
+                                      e["side"], n_muscles)
                 for k, (row, _spec) in MUSCLE_FIELDS.items():
                     if k in c.data["muscles"][n]:
                         for i in idx:
                             factors.setdefault((row, i), []).append(e[k])
             for n, e in enumerate(f.get("spasticity", [])):
                 idx = _muscle_indices(f"condition '{c.name}': spasticity[{n}]", e["target"],
-                                      e["side"])
+                                      e["side"], n_muscles)
                 for k in SPASTICITY_FIELDS:
                     if k in c.data["spasticity"][n]:
                         for i in idx:
@@ -526,7 +557,7 @@ class ConditionSet:
                 pushes.append((e["start_s"], e["duration_s"], e["force_N"]))
         mus_factor = {key: _canonical_product(v) for key, v in factors.items()}
         n_ecc = mus_factor.get
-        for i in range(N_MUSCLES):
+        for i in range(n_muscles):
             fn = n_ecc((P_N, i), 1.0)
             if 1.5 * fn <= 1.0:
                 raise ConfigError(f"conditions {', '.join(self.names)}: the combined N_factor "
@@ -539,7 +570,7 @@ class ConditionSet:
                 spas_val[(k, i)] = _canonical_sum([v for v, _ in contrib])
             else:
                 spas_val[(k, i)] = self._explicit(f"spasticity.{k} of {_label(i)}", contrib)
-        tone = [spas_val.get(("tone", i), 0.0) for i in range(N_MUSCLES)]
+        tone = [spas_val.get(("tone", i), 0.0) for i in range(n_muscles)]
         if max(tone) > 1.0:
             raise ConfigError(f"conditions {', '.join(self.names)}: the combined spasticity "
                               f"tone {max(tone):g} exceeds its allowed range [0, 1]")
@@ -554,7 +585,7 @@ class ConditionSet:
             "slope_deg": self._explicit("ground.slope_deg", slope) if slope else 0.0,
             "pushes": sorted(pushes),
         }
-        self._cache["combined"] = out
+        self._cache[key] = out
         return out
 
     # -- what the simulation applies ---------------------------------------------------------
@@ -571,9 +602,9 @@ class ConditionSet:
         return self._combine()["exo"]
 
     def apply_muscles(self, mus: np.ndarray) -> np.ndarray:
-        """A copy of ``mus`` (N_MUSCLE_PARAMS, 14) with the combined factors applied."""
+        """A copy of ``mus`` (N_MUSCLE_PARAMS, 14 or 18) with the combined factors applied."""
         out = mus.copy()
-        for (row, i), f in self._combine()["mus_factor"].items():
+        for (row, i), f in self._combine(mus.shape[1])["mus_factor"].items():
             out[row, i] = mus[row, i] * f
         return out
 
@@ -584,21 +615,22 @@ class ConditionSet:
             return None
         return np.array([-g * math.sin(a), 0.0, -g * math.cos(a)])
 
-    def kernel(self, dt: float, seed: int = 0) -> KernelConditions:
-        """The kernel arrays for time step ``dt`` and the run's ``seed``."""
+    def kernel(self, dt: float, seed: int = 0, n_muscles: int = N_MUSCLES) -> KernelConditions:
+        """The kernel arrays for time step ``dt``, the run's ``seed`` and a model of
+        ``n_muscles`` (14, or 18 with RF and BFSH)."""
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
             raise ConfigError(f"seed = {seed!r} must be an integer")
-        c = self._combine()
+        c = self._combine(n_muscles)
         df = c["delay_factor"]
-        cmus = np.zeros((N_CM, N_MUSCLES))
+        cmus = np.zeros((N_CM, n_muscles))
         defaults = {"k": CM_K, "tone": CM_TONE, "velocity_gain": CM_KV,
                     "velocity_threshold": CM_V0, "length_gain": CM_KL,
                     "length_threshold": CM_L0, "force_gain": CM_KF}
         sp = c["spasticity"]
         for k, row in defaults.items():
-            for i in range(N_MUSCLES):
+            for i in range(n_muscles):
                 cmus[row, i] = sp.get((k, i), SPASTICITY_FIELDS[k].default)
-        for i in range(N_MUSCLES):
+        for i in range(n_muscles):
             hold = sp.get(("hold_ms", i), 0.0)
             cmus[CM_HOLD, i] = max(1, round(hold * 1e-3 / dt))
             d = sp.get(("delay_ms", i), SPASTICITY_FIELDS["delay_ms"].default)

@@ -1,11 +1,14 @@
-"""Gymnasium environment of the GH10 walker: 14 muscle stimulations in, reflex sensors out.
+"""Gymnasium environment of the GH10 walker: 14 (or 18) muscle stimulations in, reflex sensors
+out.
 
 ``gym.make("geyer_env/Walker-v0")`` (registered on ``import geyer_env``).
 
 Action (``action_mode``)
     ``"muscles"`` (default): 14 muscle stimulations S in [0.01, 1], order SOL, TA, GAS, VAS,
-    HAM, GLU, HFL of the right leg, then of the left leg.
-    ``"residual"``: 14 values in [-1, 1] added to the reflex controller's stimulation (which
+    HAM, GLU, HFL of the right leg, then of the left leg. A parameter set with the rf_bfsh
+    muscle set (``[options] muscle_set = "rf_bfsh"``) has 18: the fourteen, then RF_r,
+    BFSH_r, RF_l, BFSH_l.
+    ``"residual"``: 14 (18) values in [-1, 1] added to the reflex controller's stimulation (which
     runs inside the env), the sum clipped to [0.01, 1]; a zero action is the reflex walk, bit
     for bit.
     ``"exo"``: the torque command [N m, Geyer sign] of the device that a condition declares
@@ -18,7 +21,8 @@ Action (``action_mode``)
 Observation
     62 floats, see :mod:`geyer_env.observation` (normalised muscle force, CE length and
     velocity; Geyer joint angles and rates; trunk pitch and rate; per-foot load and GRF in BW;
-    ankle positions relative to the hip).
+    ankle positions relative to the hip); 74 with the rf_bfsh set (RF's and BFSH's force,
+    length and velocity after the 62).
 Reward
     :func:`geyer_env.fitness.step_reward`; the episode return is the gait fitness (100 is the
     unreachable best). ``objective`` names its weights (``"thesis"``, the default, or
@@ -58,8 +62,8 @@ from geyer_env.simulation import Simulation
 
 #: The action modes and what their action is.
 ACTION_MODES = {
-    "muscles": "14 stimulations in [0.01, 1]",
-    "residual": "14 additions in [-1, 1] to the reflex stimulation",
+    "muscles": "14 (rf_bfsh set: 18) stimulations in [0.01, 1]",
+    "residual": "14 (rf_bfsh set: 18) additions in [-1, 1] to the reflex stimulation",
     "exo": "the device's torque command per leg it is worn on, within [0, peak] N m",
 }
 
@@ -117,10 +121,11 @@ class WalkerEnv(gym.Env):
         self.metadata = dict(self.metadata,
                              render_fps=1.0 / (self.sim.dt * self.frame_skip))
         self._exo_legs: tuple[int, ...] = ()
+        n = self.sim.n_muscles
         if action_mode == "muscles":
-            self.action_space = gym.spaces.Box(0.01, 1.0, shape=(14,), dtype=np.float64)
+            self.action_space = gym.spaces.Box(0.01, 1.0, shape=(n,), dtype=np.float64)
         elif action_mode == "residual":
-            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(14,), dtype=np.float64)
+            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float64)
         else:
             exo = self.sim.conditions.exo
             if exo is None:
@@ -133,14 +138,14 @@ class WalkerEnv(gym.Env):
             lo, hi = min(0.0, peak), max(0.0, peak)
             n = len(self._exo_legs)
             self.action_space = gym.spaces.Box(np.full(n, lo), np.full(n, hi), dtype=np.float64)
-        self._no_residual = np.zeros(14)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.SIZE,),
+        self._no_residual = np.zeros(n)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.size(n),),
                                                 dtype=np.float64)
         self._task_vec = self.sim.task_vector()
         self._no_buf = np.zeros((2, 1, 1))
         self._no_gait = np.zeros(32)
         self._no_steps = np.zeros(15, dtype=np.int64)
-        self._lm = np.zeros(7)
+        self._lm = np.zeros(n // 2)
         self._cwork = np.zeros((4, 4))
 
     @property
@@ -176,7 +181,7 @@ class WalkerEnv(gym.Env):
         if seed is not None:
             s = self.sim
             s.seed = seed
-            s.kcond = s.conditions.kernel(s.dt, seed)
+            s.kcond = s.conditions.kernel(s.dt, seed, s.n_muscles)
         with no_stage_timers():
             self.sim.reset()
             if self.action_mode == "exo":
@@ -230,7 +235,7 @@ class WalkerEnv(gym.Env):
                    s.rp, s.ro, b.body_weight / b.hat_weight, b.body_weight, dsteps, buf, gait,
                    b.joint_inertia, s.limits, bool(s.params.options["joint_limit_damping_cap"]),
                    d.qfrc_applied, b.index, self._task_vec, s.met, s.kcond.cmus, s.kcond.cdev,
-                   s.cst, s.hbuf, d.xfrc_applied, True, residual, s.terms)
+                   s.cst, s.hbuf, d.xfrc_applied, True, residual, s.terms, s.scratch[3])
             kn.apply_contact(s.cp, s.cstate, self._cwork, d.site_xpos, d.xipos,
                              d.xfrc_applied, b.index)
             reward += float(aux[kn.A_REWARD])
@@ -265,13 +270,20 @@ class WalkerEnv(gym.Env):
             "hip_height": float(aux[kn.A_HIP + 1]),
             "forward_speed": float(aux[kn.A_HIP + 2]),
             "com_x": float(aux[kn.A_COM]),
-            "stimulation": aux[kn.A_STIM:kn.A_STIM + 14].copy(),
+            "stimulation": self.stimulation(),
             "metabolic_rate_W": float(aux[kn.A_MET_UMB]),  # Umberger 2003, incl. basal
             "device_torque_Nm": aux[kn.A_TAU_EXO:kn.A_TAU_EXO + 6].copy(),
             "gait_phase_pct": aux[kn.A_PHASE:kn.A_PHASE + 2].copy(),
             "fall_reason": kn.FALL_REASONS[int(aux[kn.A_DONE])],
             "fitness_terms": terms_record(self.sim.terms),  # episode sums so far (fitness.TERMS)
         }
+
+    def stimulation(self) -> np.ndarray:
+        """This step's stimulations, in the action's order (14, or 18 with RF and BFSH)."""
+        aux = self.sim.aux
+        if self.sim.n_muscles == 14:
+            return aux[kn.A_STIM:kn.A_STIM + 14].copy()
+        return np.concatenate([aux[kn.A_STIM:kn.A_STIM + 14], aux[kn.A_X_STIM:kn.A_X_STIM + 4]])
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":

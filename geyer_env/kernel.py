@@ -60,7 +60,16 @@ from geyer_env.metabolics import (
     muscle_rates,
 )
 from geyer_env.model import I_DOF, I_FOOT, I_GRF, I_HAT, I_QPOS, I_SITE
-from geyer_env.muscles import P_FMAX, P_LOPT, P_TAU_ACT, P_TAU_DEACT, ce_velocity, mtu_geometry
+from geyer_env.muscles import (
+    P_FMAX,
+    P_LOPT,
+    P_TAU_ACT,
+    P_TAU_DEACT,
+    ce_velocity,
+    mtu_geometry,
+    muscle_index,
+    slot,
+)
 from geyer_env.pipeline import LIBMUJOCO
 
 # ---- auxiliary output vector -------------------------------------------------------------------
@@ -100,6 +109,21 @@ A_HAT_ACC = 158   # 3 hip (HAT origin) acceleration x, z [m/s^2] and trunk pitch
 #                   [rad/s^2], MuJoCo's qacc of the step before (its last mj_step2)
 A_HEAD_ACC = 161  # |a| of the head point (fitness.head_acceleration, Task.head_height) [m/s^2]
 N_AUX = 162
+# the rf_bfsh muscle set: the per-muscle blocks of RF_r, BFSH_r, RF_l, BFSH_l, after all others
+# (muscles.slot(A_STIM, A_X_STIM, i) is muscle i's stimulation in either set)
+A_X_STIM = 162    # 4 stimulation S
+A_X_ACT = 166     # 4 activation A
+A_X_FMTU = 170    # 4 F_MTU [N]
+A_X_LCE = 174     # 4 l_CE [m]
+A_X_VCE = 178     # 4 v_CE [m/s]
+A_X_LMTU = 182    # 4 l_MTU [m]
+A_X_SPAS = 186    # 4 spasticity random factor
+N_AUX_RF_BFSH = 190
+
+
+def n_aux(n_muscles: int = 14) -> int:
+    """Length of the auxiliary vector of a model with ``n_muscles`` muscles (14 or 18)."""
+    return N_AUX if n_muscles == 14 else N_AUX_RF_BFSH
 
 FALL_REASONS = ("", "hip_too_low", "trunk_tilt", "non_finite_state", "deep_penetration",
                 "cutoff_posture", "cutoff_hip_window", "cutoff_touchdown_angle",
@@ -119,7 +143,8 @@ def sense(qpos, qvel, qacc, sensordata, xpos, site_xpos, xipos, cvel, subtree_co
           cwork) -> None:
     """Fill ``obs`` and the sensing part of ``aux`` from the current state; set aux[A_DONE].
 
-    ``lm`` is a scratch array of 7 floats (MTU lengths of one leg). Ground forces come from
+    ``lm`` is a scratch array of one leg's MTU lengths (7, or 9 floats with RF and BFSH;
+    ``geometry`` has that many rows, ``mstate`` 14 or 18 columns). Ground forces come from
     MuJoCo's contact sensors (previous step) or, with Geyer's contact (cp[C_MODEL] == 1), from
     :func:`geyer_env.contact.point_force` at the current state; ``cstate`` (4, 2) holds each
     point's stick/slip mode and anchor, ``cwork`` (4, 4) receives x, vx, Fx, Fz per point.
@@ -141,25 +166,26 @@ def sense(qpos, qvel, qacc, sensordata, xpos, site_xpos, xipos, cvel, subtree_co
     obs[ob.DTHETA] = qvel[idx[I_DOF + 2]]
 
     effort = 0.0
+    n = mstate.shape[1]
     for leg in range(2):
         mtu_geometry(obs[ob.PHI + 3 * leg:ob.PHI + 3 * leg + 3], geometry, l_mtu_ref, lm,
                      moment[leg])
-        for m in range(7):
-            i = 7 * leg + m
+        for m in range(geometry.shape[0]):
+            i = muscle_index(leg, m)
             l_ce = mstate[1, i]
             v_ce, f_mtu = ce_velocity(mstate[0, i], l_ce, lm[m], mus, i)
             l_opt = mus[P_LOPT, i]
             f_norm = f_mtu / mus[P_FMAX, i]
-            obs[ob.F + i] = f_norm
-            obs[ob.L + i] = l_ce / l_opt
-            obs[ob.V + i] = v_ce / l_opt
-            aux[A_ACT + i] = mstate[0, i]
-            aux[A_FMTU + i] = f_mtu
-            aux[A_LCE + i] = l_ce
-            aux[A_VCE + i] = v_ce
-            aux[A_LMTU + i] = lm[m]
+            obs[slot(ob.F, ob.F_X, i)] = f_norm
+            obs[slot(ob.L, ob.L_X, i)] = l_ce / l_opt
+            obs[slot(ob.V, ob.V_X, i)] = v_ce / l_opt
+            aux[slot(A_ACT, A_X_ACT, i)] = mstate[0, i]
+            aux[slot(A_FMTU, A_X_FMTU, i)] = f_mtu
+            aux[slot(A_LCE, A_X_LCE, i)] = l_ce
+            aux[slot(A_VCE, A_X_VCE, i)] = v_ce
+            aux[slot(A_LMTU, A_X_LMTU, i)] = lm[m]
             effort += f_norm
-    aux[A_EFFORT] = effort / 14.0
+    aux[A_EFFORT] = effort / n
 
     # whole-body COM: position from MuJoCo's subtree COM of the HAT (the root of the tree),
     # velocity as the mass-weighted velocity of the body COMs (cvel is given at that point)
@@ -225,7 +251,7 @@ def sense(qpos, qvel, qacc, sensordata, xpos, site_xpos, xipos, cvel, subtree_co
     for k in range(qpos.shape[0]):
         if not (math.isfinite(qpos[k]) and math.isfinite(qvel[k])):
             finite = False
-    for i in range(14):
+    for i in range(n):
         if not (math.isfinite(mstate[0, i]) and math.isfinite(mstate[1, i])):
             finite = False
     if not finite:
@@ -253,12 +279,13 @@ def condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf) -> None:
     hyper = cdev[cn.CD_HYPER] != 0.0
     L = hbuf.shape[2]
     head = int(cst[cn.CS_HEAD])
+    n = stim.shape[0]
     if hyper:
-        for i in range(14):
-            hbuf[0, i, head] = obs[ob.V + i]
-            hbuf[1, i, head] = obs[ob.L + i]
-            hbuf[2, i, head] = obs[ob.F + i]
-    for i in range(14):
+        for i in range(n):
+            hbuf[0, i, head] = obs[slot(ob.V, ob.V_X, i)]
+            hbuf[1, i, head] = obs[slot(ob.L, ob.L_X, i)]
+            hbuf[2, i, head] = obs[slot(ob.F, ob.F_X, i)]
+    for i in range(n):
         r = 1.0
         kmax = cmus[cn.CM_K, i]
         if kmax > 1.0:
@@ -274,7 +301,7 @@ def condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf) -> None:
                 s += cmus[cn.CM_KL, i] * x
             s += cmus[cn.CM_KF, i] * hbuf[2, i, j]
         stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
-        aux[A_SPAS + i] = r
+        aux[slot(A_SPAS, A_X_SPAS, i)] = r
     if hyper:
         cst[cn.CS_HEAD] = (head + 1) % L
 
@@ -353,7 +380,7 @@ def condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx) -> None:
 @step_jit
 def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_over_hat, bw,
         dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus, cdev,
-        cst, hbuf, xfrc, recorded, residual=False, terms=None) -> None:
+        cst, hbuf, xfrc, recorded, residual=False, terms=None, stim_buf=None) -> None:
     """Apply torques, compute stimulations, metabolic rates (``met``: metabolics.muscle_table),
     advance muscle states, score the step.
 
@@ -366,7 +393,10 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     ``cmus``, ``cdev``, ``cst``, ``hbuf``: the conditions' arrays and state
     (geyer_env.conditions); ``xfrc``: MuJoCo's xfrc_applied (a push writes the HAT's row).
     ``terms``: when given, the episode sums of the fitness' terms (fitness.TERMS) grow by this
-    step's."""
+    step's. ``stim_buf``: None with 14 muscles (the stimulations are computed in place in
+    aux[A_STIM:A_STIM + 14]); with 18 (``mstate`` has 18 columns) a work array of 18 floats
+    for them, copied into the aux vector's two blocks at the end."""
+    n = mstate.shape[1]
     for k in range(qfrc.shape[0]):
         qfrc[k] = 0.0
     for leg in range(2):
@@ -374,6 +404,8 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
             tau_m = 0.0
             for m in range(7):
                 tau_m += moment[leg, m, j] * aux[A_FMTU + 7 * leg + m]
+            for m in range(7, moment.shape[1]):  # RF, BFSH (rf_bfsh set)
+                tau_m += moment[leg, m, j] * aux[A_X_FMTU + 2 * leg + m - 7]
             tau_l = soft_limit_torque(obs[ob.PHI + 3 * leg + j], obs[ob.DPHI + 3 * leg + j],
                                       limits[j, 0], limits[j, 1], joint_inertia[j], dt,
                                       limit_cap)
@@ -383,11 +415,14 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
             qfrc[idx[I_DOF + 3 + 3 * leg + j]] = sign * (tau_m + tau_l)
     condition_forces(obs, aux, cdev, cst, dt, qfrc, xfrc, idx)
 
-    stim = aux[A_STIM:A_STIM + 14]
+    if stim_buf is None:  # 14 muscles (compiled apart: the branch is pruned)
+        stim = aux[A_STIM:A_STIM + 14]
+    else:
+        stim = stim_buf
     if use_reflex:  # the reflexes, plus ``stim_in`` as a residual (zeros: exactly the reflexes)
         reflex_step(obs, t, dt, rp, ro, bw_over_hat, bw, dsteps, buf, gait, stim)
         if residual:
-            for i in range(14):
+            for i in range(n):
                 s = stim[i] + stim_in[i]
                 stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
         for leg in range(2):
@@ -395,7 +430,7 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
             aux[A_TRAILING + leg] = gait[G_TRAILING + leg]
             aux[A_THETA_TO + leg] = gait[G_THETA_TO + leg]
     else:
-        for i in range(14):
+        for i in range(n):
             s = stim_in[i]
             stim[i] = 0.01 if s < 0.01 else (1.0 if s > 1.0 else s)
     condition_stim(obs, aux, stim, cmus, cdev, cst, hbuf)
@@ -412,19 +447,23 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
     e_umb = BASAL_UMBERGER * task[T_BODY_MASS]
     e_wang = BASAL_WANG * task[T_BODY_MASS]
     if which != MET_NONE:
-        for i in range(14):
-            u, w = muscle_rates(stim[i], mstate[0, i], mstate[1, i], aux[A_VCE + i],
-                                aux[A_FMTU + i], mus, met, i, which)
+        for i in range(n):
+            u, w = muscle_rates(stim[i], mstate[0, i], mstate[1, i],
+                                aux[slot(A_VCE, A_X_VCE, i)], aux[slot(A_FMTU, A_X_FMTU, i)],
+                                mus, met, i, which)
             e_umb += u
             e_wang += w
     aux[A_MET_UMB] = e_umb if which & MET_UMBERGER else math.nan
     aux[A_MET_WANG] = e_wang if which & MET_WANG else math.nan
 
-    for i in range(14):
+    for i in range(n):
         a = mstate[0, i]
         tau = mus[P_TAU_ACT, i] if stim[i] > a else mus[P_TAU_DEACT, i]
         mstate[0, i] = a + dt * (stim[i] - a) / tau
-        mstate[1, i] = mstate[1, i] + dt * aux[A_VCE + i]
+        mstate[1, i] = mstate[1, i] + dt * aux[slot(A_VCE, A_X_VCE, i)]
+    if stim_buf is not None:  # the stimulations into the aux vector's two blocks
+        for i in range(n):
+            aux[slot(A_STIM, A_X_STIM, i)] = stim[i]
 
     if kind == 0:
         effort = aux[A_EFFORT]
@@ -432,12 +471,12 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         effort = e_umb / task[T_POWER_NORM]
     elif kind == 2:
         effort = e_wang / task[T_POWER_NORM]
-    else:  # mean A^p over the 14 muscles, this step's activations (before the update)
+    else:  # mean A^p over the muscles, this step's activations (before the update)
         p = ACTIVATION_POWER[kind]
         effort = 0.0
-        for i in range(14):
-            effort += aux[A_ACT + i] ** p
-        effort /= 14.0
+        for i in range(n):
+            effort += aux[slot(A_ACT, A_X_ACT, i)] ** p
+        effort /= n
     eta = 0.0  # |a_head| / g, computed where it is recorded or scored (else aux holds NaN)
     if recorded or task[T_W_HEAD] > 0.0:
         ahx, ahz = head_acceleration(aux[A_HAT_ACC], aux[A_HAT_ACC + 1], obs[ob.THETA],
@@ -454,9 +493,9 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
                                         aux[A_TAU_LIM], aux[A_TAU_LIM + 3])
     alpha = 0.0
     if task[T_W_ACTIVATION] > 0.0:
-        for i in range(14):
-            alpha += aux[A_ACT + i] ** 3
-        alpha /= 14.0
+        for i in range(n):
+            alpha += aux[slot(A_ACT, A_X_ACT, i)] ** 3
+        alpha /= n
     r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam, eta,
                                                 lam_a, alpha, terms)
     aux[A_R_GAIT] = gpen
@@ -530,10 +569,12 @@ MJ_STEP2 = _MjFunction("mj_step2")
 MJ_STEP = _MjFunction("mj_step")
 
 
-def new_scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def new_scratch(n_muscles: int = 14) -> tuple:
     """Work arrays of :func:`run_steps` (compiled code allocates nothing): no stimulation
-    input (14), one leg's MTU lengths (7), Geyer contact point x, vx, Fx, Fz (4, 4)."""
-    return np.zeros(14), np.empty(7), np.zeros((4, 4))
+    input (14 or 18), one leg's MTU lengths (7 or 9), Geyer contact point x, vx, Fx, Fz (4, 4),
+    the stimulations of an 18-muscle model (act's ``stim_buf``; None with 14)."""
+    return (np.zeros(n_muscles), np.empty(n_muscles // 2), np.zeros((4, 4)),
+            None if n_muscles == 14 else np.zeros(n_muscles))
 
 
 @step_jit
@@ -551,10 +592,10 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
     ``applied`` (what :func:`replay_steps` needs to repeat the walk), when those arrays are
     non-empty. ``total`` is the return so far (summed on step by step, in
     the same order as the Gymnasium env does). ``scratch`` is :func:`new_scratch`'s
-    (no_stim, lm, cwork); ``terms`` the episode sums of the fitness' terms (fitness.TERMS), added
+    (no_stim, lm, cwork, stim_buf); ``terms`` the episode sums of the fitness' terms (fitness.TERMS), added
     to step by step. Returns (steps done, stop code, return).
     """
-    no_stim, lm, cwork = scratch
+    no_stim, lm, cwork, stim_buf = scratch
     for s in range(n_steps):
         k = k0 + s
         t = k * dt
@@ -571,7 +612,7 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
         recorded = rec.shape[0] > 0 and s % rec_every == 0
         act(obs, aux, moment, mus, mstate, no_stim, True, t, dt, rp, ro, bw_over_hat, bw,
             dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus,
-            cdev, cst, hbuf, xfrc, recorded, False, terms)
+            cdev, cst, hbuf, xfrc, recorded, False, terms, stim_buf)
         apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx)
         total += aux[A_REWARD]
         if grf_full.shape[0] > 0:

@@ -8,6 +8,11 @@ Conventions
 -----------
 * Muscles per leg, in this order: SOL, TA, GAS, VAS, HAM, GLU, HFL (index ``m`` = 0..6).
   Both legs together: index ``leg * 7 + m`` with leg 0 = right (``_r``), 1 = left (``_l``).
+* The ``rf_bfsh`` muscle set (MUSCLE_SETS) adds rectus femoris (RF, m = 7) and biceps femoris
+  short head (BFSH, m = 8) to each leg. They come after all fourteen, so that every index of
+  the GH10 set keeps its meaning: index ``14 + 2 * leg + (m - 7)`` (:func:`muscle_index`), the
+  order SOL_r .. HFL_r, SOL_l .. HFL_l, RF_r, BFSH_r, RF_l, BFSH_l. Every per-muscle array
+  (``mus``, muscle states, stimulations, conditions) has 14 or 18 columns in that order.
 * Geyer's internal joint angles (rad): ankle 90 deg standing, increasing with plantarflexion;
   knee 180 deg straight, increasing with extension; hip 180 deg with the thigh along the trunk,
   increasing with extension. Joint order in arrays: ankle, knee, hip.
@@ -25,13 +30,19 @@ import numpy as np
 from geyer_env.compiled import step_jit
 
 MUSCLES: tuple[str, ...] = ("SOL", "TA", "GAS", "VAS", "HAM", "GLU", "HFL")
+#: Muscles of the ``rf_bfsh`` set beyond GH10's, per leg, in their order.
+EXTRA_MUSCLES: tuple[str, ...] = ("RF", "BFSH")
+#: Muscle sets a parameter file selects (``[options] muscle_set``): the per-leg muscles.
+MUSCLE_SETS: dict[str, tuple[str, ...]] = {"gh2010": MUSCLES, "rf_bfsh": MUSCLES + EXTRA_MUSCLES}
 LEGS: tuple[str, ...] = ("r", "l")
 N_PER_LEG = 7
 N_MUSCLES = 14
+#: Both legs' muscles in the largest set (every index a condition may name).
+N_MUSCLES_MAX = 2 * len(MUSCLE_SETS["rf_bfsh"])
 JOINTS: tuple[str, ...] = ("ankle", "knee", "hip")
 
 # Index constants (usable inside numba kernels as compile-time constants).
-SOL, TA, GAS, VAS, HAM, GLU, HFL = range(7)
+SOL, TA, GAS, VAS, HAM, GLU, HFL, RF, BFSH = range(9)
 ANKLE, KNEE, HIP = range(3)
 
 # ---------------------------------------------------------------------------------------------
@@ -59,6 +70,18 @@ GH10_MUSCLES: dict[str, tuple[float, float, float, float]] = {
     "GLU": (1500.0, 12.0, 0.11, 0.13),
     "HFL": (2000.0, 12.0, 0.11, 0.10),
 }
+#: Per-muscle values of the two muscles GH10 does not have, in GH10's formulation (the same
+#: Hill-type laws and shared constants below): F_max [N], v_max [l_opt/s], l_opt [m],
+#: l_slack [m] of Song & Geyer 2015 (J Physiol 593:3493, their model's muscle table, read from a
+#: Python port of that model, code-search index id 6016036009: RF 1200 N, 12 l_opt/s, 0.08 m,
+#: 0.35 m; BFSH 350 N, 12 l_opt/s, 0.12 m, 0.10 m). Cross-check, SCONE's H0918 (OpenSim-style
+#: point paths, scenarios/Examples/data/H0918.hfd): rect_fem 1169 N, l_opt 0.114 m, l_slack
+#: 0.305 m; bifemsh 804 N, 0.173 m, 0.071 m (its other muscles differ from GH10's too: vasti
+#: 4530 N against 6000 N), so Song's values, written for GH10's muscle model, are used.
+EXTRA_MUSCLE_PARAMS: dict[str, tuple[float, float, float, float]] = {
+    "RF": (1200.0, 12.0, 0.08, 0.35),
+    "BFSH": (350.0, 12.0, 0.12, 0.10),
+}
 #: Shared values: tendon reference strain, CE width w (l_opt), residual force c at +-w,
 #: eccentric enhancement N (F_max), force-velocity curvature K, activation time constant [s].
 EPS_REF = 0.04
@@ -85,8 +108,8 @@ def set_geometry(g: np.ndarray, m: int, j: int, kind: int, r0: float, phi_max: f
     g[m, j] = (kind, r0, phi_max, phi_ref, rho, s, math.sin(phi_ref - phi_max))
 
 
-def _geometry_table() -> np.ndarray:
-    g = np.zeros((7, 3, 7))
+def _geometry_table(n_per_leg: int = N_PER_LEG) -> np.ndarray:
+    g = np.zeros((n_per_leg, 3, 7))
 
     def put(m: int, j: int, kind: int, r0: float, phimax_deg: float, phiref_deg: float,
             rho: float, s: float) -> None:
@@ -101,31 +124,98 @@ def _geometry_table() -> np.ndarray:
     put(HAM, HIP, 2, 0.08, 0.0, 155.0, 0.7, -1.0)
     put(GLU, HIP, 2, 0.10, 0.0, 150.0, 0.5, -1.0)
     put(HFL, HIP, 2, 0.10, 0.0, 180.0, 0.5, +1.0)
+    if n_per_leg > RF:
+        # Song & Geyer 2015's paths (same source as EXTRA_MUSCLE_PARAMS). RF: hip flexor with a
+        # constant 8 cm arm (phi_ref 170 deg, rho 0.3) and knee extensor with VAS's cosine arm
+        # of GH10 (r0 6 cm, phi_max 165 deg, phi_ref 125 deg; Song's r_min 4 cm at 45 deg, a
+        # variable-arm refinement GH10's cosine law does not have, is not used) and rho 0.5.
+        # BFSH: knee flexor only, constant 4 cm arm, phi_ref 160 deg, rho 0.7.
+        put(RF, HIP, 2, 0.08, 0.0, 170.0, 0.3, +1.0)
+        put(RF, KNEE, 1, 0.06, 165.0, 125.0, 0.5, -1.0)
+        put(BFSH, KNEE, 2, 0.04, 0.0, 160.0, 0.7, +1.0)
     return g
 
 
 GEOMETRY: np.ndarray = _geometry_table()
+
+
+def _l_mtu_ref(names: tuple[str, ...]) -> np.ndarray:
+    table = GH10_MUSCLES | EXTRA_MUSCLE_PARAMS
+    return np.array([table[n][2] + table[n][3] for n in names])
+
+
 #: Nominal MTU length at the reference posture, l_opt + l_slack of GH10 [m], per muscle of a leg.
 #: Kept apart from the (possibly modified) l_opt and l_slack so that a contracture changes the
 #: fibre and tendon, not the skeleton's path length.
-L_MTU_REF: np.ndarray = np.array([GH10_MUSCLES[n][2] + GH10_MUSCLES[n][3] for n in MUSCLES])
+L_MTU_REF: np.ndarray = _l_mtu_ref(MUSCLES)
 
 
-def default_muscle_params() -> np.ndarray:
-    """GH10 muscle parameters for both legs as a (N_MUSCLE_PARAMS, 14) float array."""
-    mus = np.zeros((N_MUSCLE_PARAMS, N_MUSCLES))
+def muscle_set_names(muscle_set: str = "gh2010") -> tuple[str, ...]:
+    """The per-leg muscles of a set (MUSCLE_SETS); ValueError for an unknown set."""
+    if muscle_set not in MUSCLE_SETS:
+        raise ValueError(f"muscle_set = {muscle_set!r} is not one of: {', '.join(MUSCLE_SETS)}")
+    return MUSCLE_SETS[muscle_set]
+
+
+def geometry_table(muscle_set: str = "gh2010") -> np.ndarray:
+    """(muscles per leg, 3 joints, 7) path table of a muscle set (a fresh copy)."""
+    return _geometry_table(len(muscle_set_names(muscle_set)))
+
+
+def l_mtu_ref(muscle_set: str = "gh2010") -> np.ndarray:
+    """Nominal MTU lengths (l_opt + l_slack) [m] of one leg's muscles of a set."""
+    return _l_mtu_ref(muscle_set_names(muscle_set))
+
+
+@step_jit
+def muscle_index(leg: int, m: int) -> int:
+    """Index in the both-legs arrays of muscle ``m`` (0..8) of leg ``leg`` (0 = right)."""
+    if m < N_PER_LEG:
+        return N_PER_LEG * leg + m
+    return N_MUSCLES + 2 * leg + (m - N_PER_LEG)
+
+
+@step_jit
+def slot(base: int, extra_base: int, i: int) -> int:
+    """Position of muscle ``i``'s entry in a flat vector whose GH10 muscles take
+    ``base .. base + 13`` and whose RF/BFSH entries take ``extra_base .. extra_base + 3``."""
+    if i < N_MUSCLES:
+        return base + i
+    return extra_base + (i - N_MUSCLES)
+
+
+def name_of(i: int) -> tuple[str, str]:
+    """(muscle, leg) of both-legs index ``i``, e.g. ("RF", "l") for 16."""
+    if i < N_MUSCLES:
+        return MUSCLES[i % N_PER_LEG], LEGS[i // N_PER_LEG]
+    k = i - N_MUSCLES
+    return EXTRA_MUSCLES[k % len(EXTRA_MUSCLES)], LEGS[k // len(EXTRA_MUSCLES)]
+
+
+def index_of(muscle: str, leg: int) -> int:
+    """Both-legs index of ``muscle`` (any set's name) on leg ``leg``."""
+    return muscle_index(leg, (MUSCLES + EXTRA_MUSCLES).index(muscle))
+
+
+def default_muscle_params(muscle_set: str = "gh2010") -> np.ndarray:
+    """Muscle parameters for both legs as a (N_MUSCLE_PARAMS, 14 or 18) float array: GH10's,
+    and Song & Geyer 2015's for RF and BFSH (EXTRA_MUSCLE_PARAMS)."""
+    names = muscle_set_names(muscle_set)
+    table = GH10_MUSCLES | EXTRA_MUSCLE_PARAMS
+    mus = np.zeros((N_MUSCLE_PARAMS, 2 * len(names)))
     for leg in range(2):
-        for m, name in enumerate(MUSCLES):
-            f_max, v_max, l_opt, l_slack = GH10_MUSCLES[name]
-            i = leg * N_PER_LEG + m
+        for m, name in enumerate(names):
+            f_max, v_max, l_opt, l_slack = table[name]
+            i = muscle_index(leg, m)
             mus[:, i] = (f_max, v_max, l_opt, l_slack, EPS_REF, WIDTH, math.log(C_RESIDUAL),
                          N_ECC, K_CURV, TAU_ACTIVATION, TAU_ACTIVATION, WIDTH)
     return mus
 
 
-def muscle_labels() -> list[str]:
-    """Names such as ``SOL_r`` in the 14-muscle order."""
-    return [f"{m}_{leg}" for leg in LEGS for m in MUSCLES]
+def muscle_labels(n_muscles: int = N_MUSCLES) -> list[str]:
+    """Names such as ``SOL_r`` in the order of the 14 (or 18: RF_r, BFSH_r, RF_l, BFSH_l
+    after the fourteen) both-legs arrays."""
+    return ["_".join(name_of(i)) for i in range(n_muscles)]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -227,7 +317,8 @@ def ce_velocity(activation: float, l_ce: float, l_mtu: float, mus: np.ndarray, i
 @step_jit
 def mtu_geometry(phi: np.ndarray, geometry: np.ndarray, l_mtu_ref: np.ndarray,
                  l_mtu: np.ndarray, moment: np.ndarray) -> None:
-    """MTU lengths and joint moment arms of one leg's seven muscles.
+    """MTU lengths and joint moment arms of one leg's muscles (7, or 9 with RF and BFSH: the
+    rows of ``geometry``).
 
     ``phi``: Geyer angles (ankle, knee, hip) [rad]. Writes ``l_mtu[m]`` [m] and
     ``moment[m, j]`` [m] such that the torque of muscle m on joint j is moment[m, j] * F_MTU
@@ -238,7 +329,7 @@ def mtu_geometry(phi: np.ndarray, geometry: np.ndarray, l_mtu_ref: np.ndarray,
     Constant arm: r = r0, Delta = r0 (phi - phi_ref). l_MTU = l_ref + sum_j s rho Delta and the
     torque is -s r F: rho scales only the length change, not the arm (as in Geyer's model).
     """
-    for m in range(7):
+    for m in range(geometry.shape[0]):
         length = l_mtu_ref[m]
         for j in range(3):
             kind = geometry[m, j, G_KIND]

@@ -8,9 +8,11 @@ from geyer_env.muscles import JOINTS, LEGS, muscle_labels
 POINTS = ("heel_r", "ball_r", "heel_l", "ball_l")
 
 
-def aux_names() -> list[str]:
-    """Column names of the kernel's auxiliary vector (kernel.A_* layout), with units."""
-    mus = muscle_labels()
+def aux_names(n_muscles: int = 14) -> list[str]:
+    """Column names of the kernel's auxiliary vector (kernel.A_* layout), with units; with 18
+    muscles the RF and BFSH columns follow all others (kernel.A_X_*)."""
+    labels = muscle_labels(n_muscles)
+    mus, extra = labels[:14], labels[14:]
     joints = [f"{j}_{leg}" for leg in LEGS for j in JOINTS]
     out: list[str] = []
     out += [f"S_{m}" for m in mus]
@@ -41,4 +43,8 @@ def aux_names() -> list[str]:
     out += ["push_force_N"]
     out += ["penalty_gait"]
     out += ["hip_ax_m_s2", "hip_az_m_s2", "trunk_ddtheta_rad_s2", "head_acc_m_s2"]
+    if extra:  # the same per-muscle columns for RF and BFSH (kernel.A_X_STIM ...)
+        for pattern in ("S_{}", "A_{}", "F_MTU_{}_N", "l_CE_{}_m", "v_CE_{}_m_s", "l_MTU_{}_m",
+                        "spastic_factor_{}"):
+            out += [pattern.format(m) for m in extra]
     return out

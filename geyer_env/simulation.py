@@ -29,11 +29,12 @@ from geyer_env.joint_limits import LIMITS
 from geyer_env.metabolics import muscle_table
 from geyer_env.model import I_QPOS, Biped, diverged, initial_state, load_biped
 from geyer_env.muscles import (
-    GEOMETRY,
-    L_MTU_REF,
     P_LSLACK,
     default_muscle_params,
+    geometry_table,
+    l_mtu_ref,
     mtu_geometry,
+    muscle_index,
 )
 from geyer_env.pipeline import check_model, no_stage_timers
 
@@ -71,13 +72,13 @@ class Result:
         return self.records[:, self.columns.index(name)]
 
 
-def record_columns(biped: Biped) -> list[str]:
+def record_columns(biped: Biped, n_muscles: int = 14) -> list[str]:
     """Names of the recorded columns, in the order of ``kernel.run_steps``' rows."""
     from geyer_env.recording import aux_names
 
     m = biped.model
     qnames = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
-    return (["time"] + [f"obs_{n}" for n in ob.names()] + aux_names()
+    return (["time"] + [f"obs_{n}" for n in ob.names(n_muscles)] + aux_names(n_muscles)
             + [f"qpos_{n}" for n in qnames] + [f"qvel_{n}" for n in qnames])
 
 
@@ -125,14 +126,17 @@ class Simulation:
         self.cutoffs = cutoffs
         self.kp = cutoffs.vector(self.task.target_speed)
         self.term = (kn.DEFAULT_TERMINATION if termination is None else termination).copy()
-        self.mus = self.conditions.apply_muscles(default_muscle_params())
+        muscle_set = self.params.options["muscle_set"]
+        self.n_muscles = self.params.n_muscles
+        self.conditions.check_muscles(self.n_muscles)
+        self.mus = self.conditions.apply_muscles(default_muscle_params(muscle_set))
         self.seed = seed
-        self.kcond = self.conditions.kernel(self.biped.dt, seed)
-        self.geometry = GEOMETRY.copy()
-        self.l_mtu_ref = L_MTU_REF.copy()
+        self.kcond = self.conditions.kernel(self.biped.dt, seed, self.n_muscles)
+        self.geometry = geometry_table(muscle_set)
+        self.l_mtu_ref = l_mtu_ref(muscle_set)
         self.limits = LIMITS.copy()
-        self.columns = record_columns(self.biped)
-        self.scratch = kn.new_scratch()
+        self.columns = record_columns(self.biped, self.n_muscles)
+        self.scratch = kn.new_scratch(self.n_muscles)
         self.reset()
 
     @property
@@ -155,7 +159,7 @@ class Simulation:
         would drop an element (say ``model.dof_damping`` set: enable the stage first with
         ``geyer_env.pipeline.enable``)."""
         check_model(self.model, "Simulation.model")
-        self.rp = self.params.reflex_vector()
+        self.rp = self.params.controller_vector()
         self.ro = self.params.option_vector()
         self.met = muscle_table(self.mus)  # muscle masses follow the current F_max, l_opt
         initial_state(self.biped, self.data,
@@ -168,12 +172,15 @@ class Simulation:
         self.cst, self.hbuf = self.kcond.new_state()  # conditions: device, random draws
         self.cstate = np.zeros((4, 2))  # Geyer contact: (sticking, anchor x) per point
         self.kstate = co.new_state()    # early cut-offs
-        self.obs = np.zeros(ob.SIZE)
-        self.aux = np.zeros(kn.N_AUX)
+        self.obs = np.zeros(ob.size(self.n_muscles))
+        self.aux = np.zeros(kn.n_aux(self.n_muscles))
         self.aux[kn.A_STIM:kn.A_STIM + 14] = 0.01  # pre-stimulation before the first step
         self.aux[kn.A_SPAS:kn.A_SPAS + 14] = 1.0    # no random factor
         self.aux[kn.A_PHASE:kn.A_PHASE + 2] = -1.0  # no gait phase yet
-        self.moment = np.zeros((2, 7, 3))
+        if self.n_muscles > 14:  # RF and BFSH
+            self.aux[kn.A_X_STIM:kn.A_X_STIM + 4] = 0.01
+            self.aux[kn.A_X_SPAS:kn.A_X_SPAS + 4] = 1.0
+        self.moment = np.zeros((2, self.n_muscles // 2, 3))
         self.terms = np.zeros(len(TERMS))  # episode sums of the fitness' terms
         self.k = 0
 
@@ -284,18 +291,19 @@ def _check_recording(duration: float, dt: float, bytes_per_step: float,
 
 def initial_muscle_state(biped: Biped, data: mujoco.MjData, mus: np.ndarray,
                          geometry: np.ndarray, l_mtu_ref: np.ndarray) -> np.ndarray:
-    """(2, 14) array: activation 0.01 and l_CE = l_MTU - l_slack (tendon exactly slack)."""
+    """(2, 14 or 18) array: activation 0.01 and l_CE = l_MTU - l_slack (tendon exactly slack)."""
     from geyer_env.model import JOINT_OFFSET, JOINT_SIGN
 
-    state = np.zeros((2, 14))
+    per_leg = geometry.shape[0]
+    state = np.zeros((2, 2 * per_leg))
     state[0, :] = 0.01
-    lm = np.zeros(7)
-    moment = np.zeros((7, 3))
+    lm = np.zeros(per_leg)
+    moment = np.zeros((per_leg, 3))
     for leg in range(2):
         q = np.array([data.qpos[biped.index[I_QPOS + 3 + 3 * leg + j]] for j in range(3)])
         phi = JOINT_OFFSET + JOINT_SIGN * q
         mtu_geometry(phi, geometry, l_mtu_ref, lm, moment)
-        for m in range(7):
-            i = 7 * leg + m
+        for m in range(per_leg):
+            i = muscle_index(leg, m)
             state[1, i] = lm[m] - mus[P_LSLACK, i]
     return state
