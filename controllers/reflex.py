@@ -316,10 +316,10 @@ def _knee(l_rf: float, f_ham: float, dphi_k: float, rp: np.ndarray, ro: np.ndarr
 class ReflexPolicy:
     """The GH10 reflex controller as a policy on the Gymnasium observation.
 
-    ``policy(obs)`` returns the 14 (18 with the rf_bfsh set) stimulations for the current step and advances the
-    controller's delay lines by one time step, so call it exactly once per environment step
-    (frame_skip 1). Driving ``geyer_env/Walker-v0`` with it reproduces the fast simulation path
-    exactly.
+    ``policy(obs)`` returns the 14 (18 with the rf_bfsh set) stimulations for the current
+    step and advances the controller's delay lines by one time step, so call it exactly once
+    per environment step (frame_skip 1). Driving ``geyer_env/Walker-v0`` with it reproduces
+    the fast simulation path exactly.
     """
 
     def __init__(self, params: pr.ReflexParams, dt: float, body_weight: float,

@@ -592,8 +592,8 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
     ``applied`` (what :func:`replay_steps` needs to repeat the walk), when those arrays are
     non-empty. ``total`` is the return so far (summed on step by step, in
     the same order as the Gymnasium env does). ``scratch`` is :func:`new_scratch`'s
-    (no_stim, lm, cwork, stim_buf); ``terms`` the episode sums of the fitness' terms (fitness.TERMS), added
-    to step by step. Returns (steps done, stop code, return).
+    (no_stim, lm, cwork, stim_buf); ``terms`` the episode sums of the fitness' terms
+    (fitness.TERMS), added to step by step. Returns (steps done, stop code, return).
     """
     no_stim, lm, cwork, stim_buf = scratch
     for s in range(n_steps):

@@ -9,7 +9,11 @@ they are reported in the time series (``metabolic_umberger_W``, ``metabolic_wang
 
 Muscle mass m = rho * (F_max / sigma) * l_opt with rho = 1059.7 kg/m^3 and sigma = 0.25 MPa.
 Fibre composition (fast-twitch fractions) from Thatte & Geyer's BodyMechParams (approximate):
-SOL 0.11, TA 0.266, GAS 0.49, VAS 0.563, HAM 0.656, GLU 0.476, HFL 0.508.
+SOL 0.11, TA 0.266, GAS 0.49, VAS 0.563, HAM 0.656, GLU 0.476, HFL 0.508. RF and BFSH (the
+rf_bfsh muscle set) are not in that table: 1 minus the slow-twitch fractions of rect_fem 0.3865
+and bifemsh 0.529 that Uchida et al. 2016 (PLoS ONE 11:e0150378) compiled from Johnson et al.
+1973 (as listed in KULeuvenNeuromechanics/MuscleRedundancySolver,
+MuscleModel/MetabolicEnergy/getSlowTwitchRatios_lr.m): RF 0.6135, BFSH 0.471.
 
 Umberger 2003 with Uchida et al. 2016's recruitment (as SCONE implements it), per kg muscle:
 activation-maintenance h_AM = 1.5 * A_e^0.6 * (25 + 128 f_FT'), shortening h_SL =
@@ -37,8 +41,6 @@ import numpy as np
 
 from geyer_env.compiled import step_jit
 from geyer_env.muscles import (
-    MUSCLES,
-    N_PER_LEG,
     P_FMAX,
     P_LNC,
     P_LOPT,
@@ -47,13 +49,14 @@ from geyer_env.muscles import (
     P_W_PE,
     buffer_force,
     ce_force_length,
+    name_of,
     parallel_force,
 )
 
 DENSITY = 1059.7          # kg/m^3
 SPECIFIC_TENSION = 0.25e6  # Pa
 FAST_TWITCH = {"SOL": 0.11, "TA": 0.266, "GAS": 0.49, "VAS": 0.563, "HAM": 0.656,
-               "GLU": 0.476, "HFL": 0.508}
+               "GLU": 0.476, "HFL": 0.508, "RF": 1.0 - 0.3865, "BFSH": 1.0 - 0.529}
 BASAL_UMBERGER = 1.2   # W/kg body mass
 BASAL_WANG = 1.51      # W/kg body mass
 AEROBIC = 1.5
@@ -62,11 +65,11 @@ M_MASS, M_FT = 0, 1
 
 
 def muscle_table(mus: np.ndarray) -> np.ndarray:
-    """(2, 14): muscle mass [kg] and fast-twitch fraction, from the muscle parameters."""
+    """(2, 14 or 18): muscle mass [kg] and fast-twitch fraction, from the muscle parameters."""
     out = np.zeros((2, mus.shape[1]))
     for i in range(mus.shape[1]):
         out[M_MASS, i] = DENSITY * mus[P_FMAX, i] / SPECIFIC_TENSION * mus[P_LOPT, i]
-        out[M_FT, i] = FAST_TWITCH[MUSCLES[i % N_PER_LEG]]
+        out[M_FT, i] = FAST_TWITCH[name_of(i)[0]]
     return out
 
 

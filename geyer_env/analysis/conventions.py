@@ -40,7 +40,16 @@ import math
 
 import numpy as np
 
-from geyer_env.muscles import GH10_MUSCLES, MUSCLES
+from geyer_env.muscles import EXTRA_MUSCLE_PARAMS, EXTRA_MUSCLES, GH10_MUSCLES, MUSCLES
+
+#: Every muscle a run may have recorded: GH10's seven, then RF and BFSH (rf_bfsh muscle set).
+ALL_MUSCLES: tuple[str, ...] = MUSCLES + EXTRA_MUSCLES
+
+
+def run_muscles(has) -> tuple[str, ...]:
+    """The muscles of a recorded run, from ``has(column)``: GH10's seven, or nine when it has
+    RF's stimulation column (a run of the rf_bfsh muscle set)."""
+    return ALL_MUSCLES if has("S_RF_r") else MUSCLES
 
 JOINTS = ("hip", "knee", "ankle")
 LEGS = ("r", "l")
@@ -79,7 +88,7 @@ def muscle_variables(muscle: str) -> tuple[str, ...]:
 def all_variables() -> list[str]:
     """Every variable name :func:`leg_signals` produces, in a stable order."""
     out = list(KINEMATICS) + list(KINETICS) + list(KINETICS_SI) + list(LIMIT_MOMENTS) + list(GRF)
-    for m in MUSCLES:
+    for m in ALL_MUSCLES:
         out += muscle_variables(m)
     return out
 
@@ -141,7 +150,7 @@ def joint_power(tau_geyer, dphi_geyer):
 
 def f_max(summary: dict | None = None) -> dict[str, float]:
     """F_max per muscle [N]: the run's (``summary['muscles']['F_max']``) if recorded, else GH10."""
-    out = {m: GH10_MUSCLES[m][0] for m in MUSCLES}
+    out = {m: (GH10_MUSCLES | EXTRA_MUSCLE_PARAMS)[m][0] for m in ALL_MUSCLES}
     rec = ((summary or {}).get("muscles") or {}).get("F_max")
     if isinstance(rec, dict):
         out.update({k: float(v) for k, v in rec.items() if k in out})
@@ -149,10 +158,12 @@ def f_max(summary: dict | None = None) -> dict[str, float]:
 
 
 def leg_signals(col, leg: str, body_mass: float, body_weight: float,
-                fmax: dict[str, float] | None = None) -> dict[str, np.ndarray]:
+                fmax: dict[str, float] | None = None,
+                muscles: tuple[str, ...] = MUSCLES) -> dict[str, np.ndarray]:
     """Every clinical variable of one leg at every recorded sample.
 
-    ``col(name)`` returns a recorded column of ``timeseries.csv`` (e.g. ``Run.column``).
+    ``col(name)`` returns a recorded column of ``timeseries.csv`` (e.g. ``Run.column``);
+    ``muscles``: those recorded (:func:`run_muscles`).
     """
     fmax = fmax or f_max()
     s = leg
@@ -174,7 +185,7 @@ def leg_signals(col, leg: str, body_mass: float, body_weight: float,
     fx = col(f"grf_heel_{s}_x_N") + col(f"grf_ball_{s}_x_N")
     out["grf_vertical_BW"] = fz / body_weight
     out["grf_anteroposterior_BW"] = fx / body_weight
-    for m in MUSCLES:
+    for m in muscles:
         stim, act, force = col(f"S_{m}_{s}"), col(f"A_{m}_{s}"), col(f"F_MTU_{m}_{s}_N")
         names = muscle_variables(m)
         out[names[0]] = stim

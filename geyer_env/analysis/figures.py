@@ -21,10 +21,10 @@ from geyer_env.analysis.reference import (  # noqa: E402
     EMG_ENVELOPE,
     EMG_TABLE,
     Reference,
+    curve_muscles,
     stim_on,
     windows_mask,
 )
-from geyer_env.muscles import MUSCLES  # noqa: E402
 
 COLORS = ("tab:red", "tab:blue", "tab:green", "tab:purple")
 LABELS = {
@@ -89,13 +89,29 @@ def curve_figure(path: str | Path, series, variables, ref: Reference | None = No
     return Path(path)
 
 
+def _muscles(series) -> tuple[str, ...]:
+    """The muscles every series has (seven, or nine when all have RF and BFSH)."""
+    have = [curve_muscles(curves) for _, curves in series]
+    return min(have, key=len) if have else ()
+
+
+def _muscle_grid(muscles: tuple[str, ...]):
+    """Two rows of panels, one per muscle and one for the legend (2 x 4 for 7, 2 x 5 for 9)."""
+    cols = (len(muscles) + 2) // 2
+    fig, axes = plt.subplots(2, cols, figsize=(3.5 * cols, 6))
+    for ax in axes.flat[len(muscles):-1]:
+        ax.axis("off")
+    return fig, axes
+
+
 def stimulation_figure(path: str | Path, series, ref: Reference | None = None,
                        windows: dict | None = None, side: str = "both") -> Path:
     """Per muscle: mean stimulation (+- SD), its on threshold, the EMG envelope (right axis,
     scaled to its peak) and bars of the EMG table's on windows (black) and the model's (colour).
     """
-    fig, axes = plt.subplots(2, 4, figsize=(14, 6))
-    for ax, m in zip(axes.flat, MUSCLES, strict=False):
+    muscles = _muscles(series)
+    fig, axes = _muscle_grid(muscles)
+    for ax, m in zip(axes.flat, muscles, strict=False):
         var = f"stim_{m}"
         env = EMG_ENVELOPE.get(m)
         if ref is not None and env and ref.has(env):
@@ -117,12 +133,13 @@ def stimulation_figure(path: str | Path, series, ref: Reference | None = None,
             top = max(top, float((mean + sd).max()))
             ax.fill_between(PCT, -0.06 * (k + 2) * top - 0.02, -0.06 * (k + 1) * top - 0.02,
                             where=on, color=c, lw=0, step="mid")
-        if windows and EMG_TABLE[m] in windows:
+        if windows and EMG_TABLE.get(m) in windows:
             on = windows_mask(windows[EMG_TABLE[m]])
             ax.fill_between(PCT, -0.06 * top - 0.02, -0.02, where=on, color="k", lw=0,
                             step="mid")
         ax.set_title(f"{m} stimulation" + (f" / EMG {env.split('_norm')[0][4:]}" if env else "")
-                     + (f", on: {EMG_TABLE[m]}" if windows else ""), fontsize=9)
+                     + (f", on: {EMG_TABLE[m]}" if windows and m in EMG_TABLE else ""),
+                     fontsize=9)
         ax.set_xlim(0, 100)
         ax.set_xlabel("gait cycle [%]")
     axes.flat[0].legend(fontsize=7)
@@ -139,8 +156,9 @@ def stimulation_figure(path: str | Path, series, ref: Reference | None = None,
 
 def muscle_force_figure(path: str | Path, series, side: str = "both") -> Path:
     """Per muscle: activation and MTU force / F_max."""
-    fig, axes = plt.subplots(2, 4, figsize=(14, 6))
-    for ax, m in zip(axes.flat, MUSCLES, strict=False):
+    muscles = _muscles(series)
+    fig, axes = _muscle_grid(muscles)
+    for ax, m in zip(axes.flat, muscles, strict=False):
         for k, (label, curves) in enumerate(series):
             c = COLORS[k % len(COLORS)]
             ax.plot(PCT, curves.mean(f"act_{m}", side), color=c, ls="--", lw=1,

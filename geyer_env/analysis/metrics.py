@@ -60,7 +60,8 @@ def cycle_curves(run: Run, cycles: list[list[Cycle]]) -> Curves:
     t = run.time
     data: dict[str, dict[str, np.ndarray]] = {}
     for leg, side in enumerate(SIDES):
-        sig = cv.leg_signals(run.column, side, run.body_mass, run.body_weight, fmax)
+        sig = cv.leg_signals(run.column, side, run.body_mass, run.body_weight, fmax,
+                             cv.run_muscles(run.has))
         data[side] = {k: normalise_cycles(t, v, cycles[leg]) for k, v in sig.items()}
     data["both"] = {k: np.concatenate([data["r"][k], data["l"][k]]) for k in data["r"]}
     to = {side: float(np.mean([c.stance_pct for c in cycles[leg]]))
