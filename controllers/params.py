@@ -81,7 +81,7 @@ R = {name: i for i, name in enumerate(REFLEX_NAMES)}
 KNEE: dict[str, Spec] = {
     "G_RF": Spec(2.0, 0.0, 100.0, "1/l_opt",
                  "RF length feedback gain (swing): G_RF [l_RF - l_off_RF]+"),
-    "l_off_RF": Spec(1.0, 0.0, 2.0, "l_opt", "RF length offset"),
+    "l_off_RF": Spec(0.7, 0.0, 2.0, "l_opt", "RF length offset"),
     "G_RF_knee_v": Spec(0.1, 0.0, 10.0, "s/rad",
                         "RF gain on the knee's flexion rate (swing, knee_velocity law)"),
     "G_BFSH": Spec(1.0, 0.0, 100.0, "1/F_max",

@@ -176,7 +176,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "params_source": params.source,
         "params_overrides": overrides,
         "params_defaulted_tables": list(params.defaulted),
-        "reflex": params.reflex,
+        "reflex": params.to_dict()["reflex"],  # with the swing-knee gains of rf_bfsh
         "options": params.options,
         "seed": args.seed,
         "duration_requested_s": args.duration,

@@ -1,0 +1,302 @@
+"""The rf_bfsh muscle set (rectus femoris and biceps femoris short head per leg): paths and signs
+through MuJoCo, the swing-knee reflex laws on constructed inputs, the env's 18 stimulations,
+conditions, and a 20 s walk of the shipped gh2010-rf-bfsh set through summary and analyze."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from geyer_env import conditions as cn
+from geyer_env import kernel as kn
+from geyer_env import observation as ob
+from geyer_env.analysis.cli import main as gait_main
+from geyer_env.controllers import params as pr
+from geyer_env.controllers import reflex as rf
+from geyer_env.env import WalkerEnv
+from geyer_env.errors import ConfigError
+from geyer_env.fitness import Task
+from geyer_env.joint_limits import LIMITS
+from geyer_env.metabolics import FAST_TWITCH, muscle_table
+from geyer_env.model import I_DOF, I_QPOS, JOINT_SIGN, geyer_to_q, load_biped, q_to_geyer
+from geyer_env.muscles import (
+    BFSH,
+    GEOMETRY,
+    RF,
+    default_muscle_params,
+    geometry_table,
+    l_mtu_ref,
+    mtu_geometry,
+    muscle_index,
+    muscle_labels,
+)
+from geyer_env.simulation import Simulation
+
+REPO = Path(__file__).resolve().parent.parent
+NINE = pr.load("default").with_values(muscle_set="rf_bfsh")
+ANKLE, KNEE, HIP = range(3)
+BW = 784.8
+BW_OVER_HAT = 80.0 / 53.5
+
+
+def leg_geometry(phi_deg: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    lm, moment = np.zeros(9), np.zeros((9, 3))
+    mtu_geometry(np.radians(phi_deg), geometry_table("rf_bfsh"), l_mtu_ref("rf_bfsh"), lm,
+                 moment)
+    return lm, moment
+
+
+# ---- paths ------------------------------------------------------------------------------------
+def test_the_gh10_rows_and_indices_are_unchanged_and_the_new_ones_follow():
+    g = geometry_table("rf_bfsh")
+    np.testing.assert_array_equal(g[:7], GEOMETRY)
+    mus7, mus9 = default_muscle_params(), default_muscle_params("rf_bfsh")
+    np.testing.assert_array_equal(mus9[:, :14], mus7)
+    assert muscle_labels(18)[14:] == ["RF_r", "BFSH_r", "RF_l", "BFSH_l"]
+    assert [muscle_index(leg, m) for leg in (0, 1) for m in (RF, BFSH)] == [14, 15, 16, 17]
+    # Song & Geyer 2015's F_max, l_opt, l_slack
+    assert tuple(mus9[[0, 2, 3], 14]) == (1200.0, 0.08, 0.35)
+    assert tuple(mus9[[0, 2, 3], 17]) == (350.0, 0.12, 0.10)
+
+
+@pytest.mark.parametrize("posture", [(90, 180, 180), (80, 120, 150), (100, 150, 200)])
+def test_rf_flexes_the_hip_and_extends_the_knee_bfsh_flexes_the_knee_only(posture):
+    lm, moment = leg_geometry(posture)
+    assert moment[RF, HIP] < 0.0 < moment[RF, KNEE] and moment[RF, ANKLE] == 0.0
+    assert moment[BFSH, KNEE] < 0.0 and moment[BFSH, HIP] == 0.0 == moment[BFSH, ANKLE]
+    assert moment[RF, HIP] == pytest.approx(-0.08)
+    assert moment[BFSH, KNEE] == pytest.approx(-0.04)
+    # lengths change as the moment arms say (virtual work: dl/dphi = -r)
+    for m, j in ((RF, HIP), (RF, KNEE), (BFSH, KNEE)):
+        step = np.zeros(3)
+        step[j] = 1e-6
+        lm2, _ = leg_geometry(tuple(np.array(posture) + np.degrees(step)))
+        rho = geometry_table("rf_bfsh")[m, j, 4]
+        assert (lm2[m] - lm[m]) / 1e-6 == pytest.approx(-rho * moment[m, j], rel=1e-4)
+
+
+def air_biped():
+    biped = load_biped()
+    biped.model.opt.gravity[:] = 0.0
+    d = mujoco.MjData(biped.model)
+    d.qpos[biped.index[I_QPOS + 1]] = 2.0
+    for leg in range(2):
+        q = geyer_to_q(np.radians((90.0, 150.0, 170.0)))
+        for j in range(3):
+            d.qpos[biped.index[I_QPOS + 3 + 3 * leg + j]] = q[j]
+    mujoco.mj_forward(biped.model, d)
+    return biped, d
+
+
+@pytest.mark.parametrize("muscle, moves", [(RF, {HIP: -1, KNEE: +1}), (BFSH, {KNEE: -1})],
+                         ids=["RF", "BFSH"])
+def test_a_pure_force_moves_the_joints_in_mujoco_as_anatomy_says(muscle, moves):
+    """F_MTU of RF or BFSH alone -> kernel.act torques -> MuJoCo motion (zero gravity)."""
+    biped, d = air_biped()
+    m, idx = biped.model, biped.index
+    leg = 1
+    phi0 = np.array([q_to_geyer(np.array([d.qpos[idx[I_QPOS + 3 + 3 * lg + j]]
+                                          for j in range(3)])) for lg in range(2)])
+    moment = np.zeros((2, 9, 3))
+    lm = np.zeros(9)
+    for lg in range(2):
+        mtu_geometry(phi0[lg], geometry_table("rf_bfsh"), l_mtu_ref("rf_bfsh"), lm, moment[lg])
+    obs = np.zeros(ob.size(18))
+    obs[ob.PHI:ob.PHI + 6] = phi0.ravel()
+    aux = np.zeros(kn.n_aux(18))
+    aux[kn.A_X_FMTU + 2 * leg + muscle - 7] = 30.0
+    mus = default_muscle_params("rf_bfsh")
+    mstate = np.zeros((2, 18))
+    mstate[0] = 0.01
+    mstate[1] = 0.05
+    dsteps, buf, gait = rf.new_state(biped.dt, NINE.option_vector())
+    qfrc = np.zeros(m.nv)
+    kc = cn.ConditionSet().kernel(biped.dt, 0, 18)
+    cst, hbuf = kc.new_state()
+    kn.act(obs, aux, moment, mus, mstate, np.zeros(18), False, 0.0, biped.dt,
+           NINE.controller_vector(), NINE.option_vector(), BW_OVER_HAT, BW, dsteps, buf, gait,
+           biped.joint_inertia, LIMITS.copy(), True, qfrc, idx, Task().vector(),
+           muscle_table(mus), kc.cmus, kc.cdev, cst, hbuf, d.xfrc_applied, True, False, None,
+           np.zeros(18))
+    for j in range(3):
+        assert qfrc[idx[I_DOF + 3 + 3 * leg + j]] == pytest.approx(
+            JOINT_SIGN[j] * moment[leg, muscle, j] * 30.0, rel=1e-12)
+    assert not qfrc[[idx[I_DOF + 3 + j] for j in range(3)]].any()  # the other leg
+    # each joint's share alone turns that joint the anatomical way (together, a biarticular
+    # muscle's two torques also drive each other's joint through the free-floating chain)
+    start = d.qpos.copy()
+    for j, sign in moves.items():
+        d.qpos[:] = start
+        d.qvel[:] = 0.0
+        only = np.zeros(m.nv)
+        k = idx[I_DOF + 3 + 3 * leg + j]
+        only[k] = qfrc[k]
+        for _ in range(50):
+            d.qfrc_applied[:] = only
+            mujoco.mj_step(m, d)
+        phi = q_to_geyer(np.array([d.qpos[idx[I_QPOS + 3 + 3 * leg + i]] for i in range(3)]))
+        assert sign * (phi[j] - phi0[leg, j]) > 1e-4
+
+
+# ---- reflex laws --------------------------------------------------------------------------------
+def constant_input(params: pr.ReflexParams, load: float, l_rf: float, f_ham: float,
+                   dphi_k: float, steps: int = 60) -> np.ndarray:
+    """Stimulations after ``steps`` steps (every delay line full) of a constant observation."""
+    dt = 0.0005
+    ro = params.option_vector()
+    n, buf, gait = rf.new_state(dt, ro)
+    obs = np.zeros(ob.size(params.n_muscles))
+    obs[ob.PHI:ob.PHI + 6] = np.radians([90.0, 150.0, 170.0] * 2)
+    obs[ob.DPHI + 1] = obs[ob.DPHI + 4] = dphi_k
+    obs[ob.LOAD] = obs[ob.LOAD + 1] = load
+    obs[ob.L:ob.L + 14] = 1.0
+    obs[ob.F + 4] = obs[ob.F + 11] = f_ham  # HAM
+    if params.n_muscles == 18:
+        obs[ob.L_X] = obs[ob.L_X + 2] = l_rf
+    stim = np.empty(params.n_muscles)
+    for k in range(steps):
+        rf.reflex_step(obs, k * dt, dt, params.controller_vector(), ro, BW_OVER_HAT, BW, n, buf,
+                       gait, stim)
+    return stim
+
+
+def test_rf_length_and_bfsh_ham_force_laws_in_swing_exactly():
+    p = NINE.with_values(G_RF=2.5, l_off_RF=0.9, G_BFSH=1.5, F_off_BFSH=0.1)
+    stim = constant_input(p, load=0.0, l_rf=1.1, f_ham=0.3, dphi_k=-4.0)
+    assert stim[14] == stim[16] == pytest.approx(0.01 + 2.5 * (1.1 - 0.9), abs=1e-15)
+    assert stim[15] == stim[17] == pytest.approx(0.01 + 1.5 * (0.3 - 0.1), abs=1e-15)
+    # rectified: below the offsets only S0
+    stim = constant_input(p, load=0.0, l_rf=0.8, f_ham=0.05, dphi_k=-4.0)
+    assert stim[14] == stim[15] == 0.01
+
+
+def test_the_knee_velocity_laws_brake_flexion_rf_and_extension_bfsh():
+    p = NINE.with_values(rf_swing_law="knee_velocity", bfsh_swing_law="knee_velocity",
+                         G_RF_knee_v=0.2, G_BFSH_knee_v=0.15)
+    flexing = constant_input(p, load=0.0, l_rf=1.5, f_ham=0.5, dphi_k=-3.0)
+    assert flexing[14] == pytest.approx(0.01 + 0.2 * 3.0) and flexing[15] == 0.01
+    extending = constant_input(p, load=0.0, l_rf=1.5, f_ham=0.5, dphi_k=2.0)
+    assert extending[14] == 0.01 and extending[15] == pytest.approx(0.01 + 0.15 * 2.0)
+
+
+def test_the_swing_knee_laws_are_silent_in_stance_and_leave_the_gh10_muscles_alone():
+    p = NINE.with_values(G_RF=3.0, l_off_RF=0.5, G_BFSH=2.0)
+    stance = constant_input(p, load=1.0, l_rf=1.2, f_ham=0.4, dphi_k=-3.0)
+    assert (stance[14:] == 0.01).all()
+    for load in (0.0, 1.0):
+        nine = constant_input(p, load=load, l_rf=1.2, f_ham=0.4, dphi_k=-3.0)
+        seven = constant_input(pr.load("default"), load=load, l_rf=1.2, f_ham=0.4, dphi_k=-3.0)
+        np.testing.assert_array_equal(nine[:14], seven)
+
+
+# ---- parameters ---------------------------------------------------------------------------------
+def test_swing_knee_gains_load_from_reflex_default_and_round_trip(tmp_path):
+    assert pr.load("gh2010").knee == {k: s.value for k, s in pr.KNEE.items()}
+    assert "G_RF" not in pr.load("gh2010").to_toml()  # a GH10 set's file does not change
+    p = pr.load("gh2010-rf-bfsh")
+    assert p.n_muscles == 18 and p.controller_vector().shape == (28,)
+    f = tmp_path / "x.toml"
+    f.write_text(p.with_values(G_BFSH=0.7).to_toml())
+    back = pr.load(f)
+    assert back.knee["G_BFSH"] == 0.7 and back.options["muscle_set"] == "rf_bfsh"
+    with pytest.raises(ConfigError, match="G_RF"):
+        pr.from_mapping({"reflex": {"G_RF": -1.0}})
+    assert pr.parse_assignment("G_RF=1.5") == ("G_RF", 1.5)
+
+
+# ---- env ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("mode", ["muscles", "residual"])
+def test_env_has_18_stimulations_with_rf_bfsh_and_14_without(mode):
+    e9 = WalkerEnv(params=NINE, action_mode=mode, max_episode_seconds=0.05)
+    e7 = WalkerEnv(params="default", action_mode=mode, max_episode_seconds=0.05)
+    assert e9.action_space.shape == (18,) and e7.action_space.shape == (14,)
+    assert e9.observation_space.shape == (74,) and e7.observation_space.shape == (62,)
+    check_env(e9, skip_render_check=True)
+    o, _ = e9.reset()
+    a = e9.action_space.sample()
+    o, r, term, trunc, info = e9.step(a)
+    assert o.shape == (74,) and info["stimulation"].shape == (18,) and math.isfinite(r)
+
+
+def test_env_reflex_policy_and_zero_residual_reproduce_the_fast_path_with_18_muscles():
+    sim = Simulation(NINE)
+    res = sim.run(0.3, record=True)
+    env = WalkerEnv(params=NINE, max_episode_seconds=0.3)
+    pol = env.reflex_policy()
+    o, _ = env.reset()
+    res_env = WalkerEnv(params=NINE, action_mode="residual", max_episode_seconds=0.3)
+    o2, _ = res_env.reset()
+    for _ in range(res.steps):
+        o, *_ = env.step(pol(o))
+        o2, *_ = res_env.step(np.zeros(18))
+    np.testing.assert_array_equal(env.sim.data.qpos, sim.data.qpos)
+    np.testing.assert_array_equal(res_env.sim.data.qpos, sim.data.qpos)
+
+
+# ---- conditions and metabolics -------------------------------------------------------------------
+def test_groups_reach_rf_and_bfsh_and_naming_them_needs_the_nine_muscle_set():
+    aged = cn.resolve(["aged"])
+    mus7 = aged.apply_muscles(default_muscle_params())
+    mus9 = aged.apply_muscles(default_muscle_params("rf_bfsh"))
+    np.testing.assert_array_equal(mus9[:, :14], mus7)
+    assert (mus9[:, 14:] != default_muscle_params("rf_bfsh")[:, 14:]).any()  # "all" takes them
+    weak_rf = cn.from_mapping({"muscles": [{"target": "RF", "F_max_factor": 0.5}]}, name="w")
+    sim = Simulation(NINE, conditions=[weak_rf])
+    assert sim.mus[0, 14] == sim.mus[0, 16] == 600.0 and sim.mus[0, 15] == 350.0
+    with pytest.raises(ConfigError, match="RF.*gh2010"):
+        Simulation("default", conditions=[weak_rf])
+    assert FAST_TWITCH["RF"] == pytest.approx(0.6135)
+    assert FAST_TWITCH["BFSH"] == pytest.approx(0.471)
+
+
+def test_spasticity_on_rf_reaches_its_stimulation_column():
+    spas = cn.from_mapping({"spasticity": [{"target": "RF", "tone": 0.2}]}, name="s")
+    res = Simulation(NINE, conditions=[spas]).run(0.5, record=True)
+    assert (res.column("S_RF_r") >= 0.21 - 1e-12).all()
+    base = Simulation(NINE).run(0.5, record=True)
+    assert base.column("S_RF_r").min() < 0.2
+
+
+# ---- a 20 s walk through summary and analyze -----------------------------------------------------
+@pytest.fixture(scope="module")
+def walk(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("nine") / "walk"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, "-m", "geyer_env.cli", "simulate", "--params",
+                        "gh2010-rf-bfsh", "--duration", "20", "--record-hz", "200", "--out",
+                        str(out), "--quiet"], capture_output=True, text=True, env=env,
+                       timeout=900)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_the_shipped_nine_muscle_set_walks_20_s_with_its_swing_knee_braked(walk: Path):
+    s = json.loads((walk / "summary.json").read_text())
+    assert not s["fell"] and s["time_alive_s"] == 20.0
+    assert s["options"]["muscle_set"] == "rf_bfsh" and "G_RF" in s["reflex"]
+    header = (walk / "timeseries.csv").open().readline().strip().split(",")
+    for m in ("RF_r", "BFSH_l"):
+        assert f"S_{m}" in header and f"obs_F_{m}" in header
+    assert 0.9 < s["mean_speed_m_s"] < 1.8
+
+
+def test_analyze_reports_every_metric_and_rf_and_bfsh_on_a_nine_muscle_walk(walk: Path):
+    assert gait_main(["analyze", str(walk)]) == 0
+    m = json.loads((walk / "metrics.json").read_text())
+    timing = m["reference"]["stim_timing"]
+    assert {"RF", "BFSH", "SOL"} <= set(timing)
+    assert timing["RF"]["emg_muscle"] == "RECFEM" and "emg_muscle" not in timing["BFSH"]
+    assert timing["RF"]["envelope"] == "emg_RF_norm_to_C4_peak"
+    # GH10 swings the knee to 91 deg (docs/model.md); RF brakes it
+    assert 50.0 < m["peaks"]["knee_peak_flexion_swing"]["value"] < 80.0
+    for fig in ("stimulation.png", "muscle_forces.png"):
+        assert (walk / "figures" / fig).stat().st_size > 0
