@@ -121,11 +121,11 @@ class WalkerEnv(gym.Env):
         self.metadata = dict(self.metadata,
                              render_fps=1.0 / (self.sim.dt * self.frame_skip))
         self._exo_legs: tuple[int, ...] = ()
-        n = self.sim.n_muscles
+        n_mus = self.sim.n_muscles
         if action_mode == "muscles":
-            self.action_space = gym.spaces.Box(0.01, 1.0, shape=(n,), dtype=np.float64)
+            self.action_space = gym.spaces.Box(0.01, 1.0, shape=(n_mus,), dtype=np.float64)
         elif action_mode == "residual":
-            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float64)
+            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n_mus,), dtype=np.float64)
         else:
             exo = self.sim.conditions.exo
             if exo is None:
@@ -138,14 +138,14 @@ class WalkerEnv(gym.Env):
             lo, hi = min(0.0, peak), max(0.0, peak)
             n = len(self._exo_legs)
             self.action_space = gym.spaces.Box(np.full(n, lo), np.full(n, hi), dtype=np.float64)
-        self._no_residual = np.zeros(n)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.size(n),),
+        self._no_residual = np.zeros(n_mus)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(ob.size(n_mus),),
                                                 dtype=np.float64)
         self._task_vec = self.sim.task_vector()
         self._no_buf = np.zeros((2, 1, 1))
         self._no_gait = np.zeros(32)
         self._no_steps = np.zeros(15, dtype=np.int64)
-        self._lm = np.zeros(n // 2)
+        self._lm = np.zeros(n_mus // 2)
         self._cwork = np.zeros((4, 4))
 
     @property
