@@ -94,6 +94,10 @@ KNEE_NAMES: tuple[str, ...] = tuple(KNEE)
 #: Index of each swing-knee gain in the controller vector (after the 22 of Table I).
 K = {name: len(REFLEX_NAMES) + i for i, name in enumerate(KNEE_NAMES)}
 K_G_RF, K_L_OFF_RF, K_G_RF_V, K_G_BFSH, K_F_OFF_BFSH, K_G_BFSH_V = (K[n] for n in KNEE_NAMES)
+#: Every parameter of the [reflex] table (what an optimiser's space may name): Table I's, then
+#: the swing-knee gains.
+TUNABLE: dict[str, Spec] = REFLEX | KNEE
+TUNABLE_NAMES: tuple[str, ...] = REFLEX_NAMES + KNEE_NAMES
 
 #: Pre-stimulation of every muscle outside the stance values S0_VAS and S0_BAL.
 S0 = 0.01
@@ -208,6 +212,10 @@ class ReflexParams:
     def n_muscles(self) -> int:
         """Muscles of both legs in this set's model: 14 (gh2010) or 18 (rf_bfsh)."""
         return 14 if self.options["muscle_set"] == "gh2010" else 18
+
+    def value(self, name: str) -> float:
+        """A [reflex] table value by name: Table I's or a swing-knee gain."""
+        return self.reflex[name] if name in self.reflex else self.knee[name]
 
     def controller_vector(self) -> np.ndarray:
         """What the compiled controller reads: the 22 reflex values, and with the rf_bfsh set

@@ -9,9 +9,10 @@ episode, at exactly the target speed, with no penalty):
                          - w_activation * alpha)
 
 with v the forward velocity of the hip [m/s], T the episode duration [s] and e the effort: the
-mean normalised muscle force sum_m F_m / F_max,m / 14 (the thesis' "sum of muscle forces"
+mean normalised muscle force sum_m F_m / F_max,m / n (the thesis' "sum of muscle forces"
 proxy), a metabolic rate over m g v_target (a cost of transport), or the mean squared or cubed
-muscle activation sum_m A_m^p / 14, p = 2 or 3 (Task.effort).
+muscle activation sum_m A_m^p / n, p = 2 or 3 (Task.effort); n = 14 muscles, 18 with the
+rf_bfsh muscle set (the means take every muscle the model has).
 
 The gait measures, after SCONE's gait optimisations and the criteria of Veerkamp et al. 2021
 (J Biomech 123:110530), each off at weight 0:
@@ -25,7 +26,7 @@ The gait measures, after SCONE's gait optimisations and the criteria of Veerkamp
 * ``eta`` = |a_head| / g: the magnitude of the linear acceleration of the head point, on the HAT's
   axis ``head_height`` metres above the hip, in units of g (the HAT is one rigid body, so the
   head's acceleration follows from the hip's and the trunk's: :func:`head_acceleration`);
-* ``alpha`` = sum_m A_m^3 / 14: the mean cubed activation ("muscle activity"), a term of its own
+* ``alpha`` = sum_m A_m^3 / n: the mean cubed activation ("muscle activity"), a term of its own
   beside the effort, so that a metabolic cost and the activity can be scored together.
 
 An *objective* is a named set of these weights (``controllers/objectives/<name>.toml``, with the
@@ -126,10 +127,10 @@ class Task:
     """What the episode is scored against.
 
     ``objective``: a named objective (``OBJECTIVES``) or an objective TOML file; every weight
-    left at None comes from it. ``effort``: "force" (mean F_MTU/F_max over the 14 muscles, the
+    left at None comes from it. ``effort``: "force" (mean F_MTU/F_max over the 14 or 18 muscles, the
     thesis' proxy), a metabolic rate, "umberger" (2003) or "wang" (2012), made dimensionless as
     E_dot / (m g v_target), a cost of transport per step, or "activation2" / "activation3"
-    (mean A^2 / A^3 over the 14 muscles).
+    (mean A^2 / A^3 over the muscles).
     ``w_limit`` / ``w_ankle_limit``: weights of the knee / ankle limit measures; ``w_grf``:
     weight of the vertical GRF above ``grf_max`` [body weights]; ``w_head``: weight of the head
     acceleration [g] at ``head_height`` [m] above the hip; ``w_activation``: weight of the mean

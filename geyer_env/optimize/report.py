@@ -23,7 +23,7 @@ from typing import Any
 import optuna
 from optuna.trial import FrozenTrial, TrialState
 
-from geyer_env.controllers.params import REFLEX, REFLEX_NAMES
+from geyer_env.controllers.params import TUNABLE, TUNABLE_NAMES
 from geyer_env.optimize.study import STUDIES_DIR, load_existing, retried_numbers
 
 CSV_FIXED = ["number", "state", "value", "datetime_start", "duration_s", "role", "sampler",
@@ -47,13 +47,13 @@ def _names(space: Any, trials: list[Any]) -> list[str]:
     """Parameters to show: the space's (or, without one, the trials'), reflex parameters in
     Table I order, then condition fields (e.g. exo.peak_torque_Nm) in the order met."""
     have = list(space) or [n for t in trials for n in t.params]
-    extra = list(dict.fromkeys(n for n in have if n not in REFLEX))
-    return [n for n in REFLEX_NAMES if n in have] + extra
+    extra = list(dict.fromkeys(n for n in have if n not in TUNABLE))
+    return [n for n in TUNABLE_NAMES if n in have] + extra
 
 
 def _unit(name: str) -> str:
-    if name in REFLEX:
-        return REFLEX[name].unit
+    if name in TUNABLE:
+        return TUNABLE[name].unit
     from geyer_env.conditions import TABLES
 
     table, _, key = name.split(":")[-1].partition(".")
@@ -150,7 +150,7 @@ def plot_parameters(study: optuna.Study, path: Path) -> None:
     done = _complete(study)
     for t in done:  # condition fields start at the starting trial's values
         if t.user_attrs.get("role") == "start":
-            start.update({n: v for n, v in t.params.items() if n not in REFLEX})
+            start.update({n: v for n, v in t.params.items() if n not in TUNABLE})
     names = _names(space, done)
     ncol = min(4, max(1, len(names)))
     nrow = max(1, math.ceil(len(names) / ncol))

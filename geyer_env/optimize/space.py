@@ -47,7 +47,7 @@ from typing import Any
 from optuna.distributions import FloatDistribution
 
 from geyer_env import paths
-from geyer_env.controllers.params import REFLEX, REFLEX_NAMES, ReflexParams
+from geyer_env.controllers.params import TUNABLE, TUNABLE_NAMES, ReflexParams
 from geyer_env.errors import ConfigError
 
 KEYS = ("low", "high", "log")
@@ -92,7 +92,7 @@ class Space:
     def start_values(self, start: ReflexParams, conditions: Any = None) -> dict[str, float]:
         """The starting set's values of the space's parameters (the enqueued first trial);
         condition fields take the value declared by ``conditions``."""
-        return {n: float(start.reflex[n]) if n in REFLEX else float(conditions.value(n))
+        return {n: float(start.value(n)) if n in TUNABLE else float(conditions.value(n))
                 for n in self.ranges}
 
     def check_start(self, start: ReflexParams, conditions: Any = None) -> None:
@@ -180,11 +180,11 @@ def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = 
     ranges: dict[str, Range] = {}
     fields = {}
     for name in table:
-        if name in REFLEX:
+        if name in TUNABLE:
             continue
         if "." not in name:
             raise ConfigError(f"{source}: unknown reflex parameter '{name}'; known: "
-                              f"{', '.join(REFLEX_NAMES)}, or a condition field such as "
+                              f"{', '.join(TUNABLE_NAMES)}, or a condition field such as "
                               "exo.peak_torque_Nm")
         if not conditions:
             raise ConfigError(f"{source}: [space.\"{name}\"] names a condition field, but no "
@@ -193,9 +193,9 @@ def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = 
             fields[name] = conditions.spec(name)
         except ConfigError as e:
             raise ConfigError(f"{source}: {e}") from None
-    order = [n for n in REFLEX_NAMES if n in table] + list(fields)  # Table I, then conditions
+    order = [n for n in TUNABLE_NAMES if n in table] + list(fields)  # Table I, then conditions
     for name in order:
-        where = f"{source}: [space.{name}]" if name in REFLEX else f'{source}: [space."{name}"]'
+        where = f"{source}: [space.{name}]" if name in TUNABLE else f'{source}: [space."{name}"]'
 
         entry = table[name]
         if not isinstance(entry, dict):
@@ -213,8 +213,8 @@ def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = 
             raise ConfigError(f"{where}: log must be true or false, got {log!r}")
         if low >= high:
             raise ConfigError(f"{where}: low = {low:g} must be below high = {high:g}")
-        if name in REFLEX:
-            spec = REFLEX[name]
+        if name in TUNABLE:
+            spec = TUNABLE[name]
             if low < spec.lo or high > spec.hi:
                 raise ConfigError(f"{where}: range [{low:g}, {high:g}] lies outside {name}'s "
                                   f"allowed range [{spec.lo:g}, {spec.hi:g}] ({spec.unit})")
@@ -227,7 +227,7 @@ def from_mapping(data: dict[str, Any], source: str = "space", conditions: Any = 
             raise ConfigError(f"{where}: log = true needs low > 0, got {low:g}")
         ranges[name] = Range(low, high, log)
     merged = {**inherited, **ranges}
-    order = [n for n in REFLEX_NAMES if n in merged] + [n for n in merged if n not in REFLEX]
+    order = [n for n in TUNABLE_NAMES if n in merged] + [n for n in merged if n not in TUNABLE]
     return Space({n: merged[n] for n in order}, source=source)
 
 

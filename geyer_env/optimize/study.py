@@ -379,8 +379,8 @@ def best_trace(study: optuna.Study) -> list[float] | None:
 
 def split_values(values: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
     """A trial's values as (reflex parameters, condition fields)."""
-    reflex = {n: v for n, v in values.items() if n in pr.REFLEX}
-    return reflex, {n: v for n, v in values.items() if n not in pr.REFLEX}
+    reflex = {n: v for n, v in values.items() if n in pr.TUNABLE}
+    return reflex, {n: v for n, v in values.items() if n not in pr.TUNABLE}
 
 
 def _first_beat(trial: optuna.Trial) -> None:
@@ -593,7 +593,7 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
             raise ConfigError(f"study '{study.study_name}' was created with {flag} {was:g}; "
                               f"got {now:g} (its trial values would not be comparable)")
     # options the study predates took their defaults (as a partial parameter file does)
-    if "start_reflex" in a and (a["start_reflex"] != start.reflex or pr.from_mapping(
+    if "start_reflex" in a and (a["start_reflex"] != start.to_dict()["reflex"] or pr.from_mapping(
             {"reflex": a["start_reflex"], "options": a.get("start_options") or {}}).options
             != start.options):
         raise ConfigError(f"study '{study.study_name}' started from the set "
@@ -618,7 +618,7 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
         "w_speed": task.w_speed, "w_effort": task.w_effort, "effort": task.effort,
         **task.gait_measure_record(),
         "params": start.name, "params_source": start.source,
-        "start_reflex": start.reflex, "start_options": start.options,
+        "start_reflex": start.to_dict()["reflex"], "start_options": start.options,
         "seed": cfg.seed, "model_version": MODEL_VERSION, "versions": package_versions(),
         "cutoffs": _cutoffs(cfg).to_dict(),
         # every trial walks with these conditions, their random numbers from this seed
@@ -681,7 +681,7 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
     n_before = len(study.get_trials(deepcopy=False))
     base = dict(url=url, study=cfg.study, heartbeat=cfg.heartbeat, sampler=cfg.sampler,
                 seed=cfg.seed, n_target=cfg.trials, space=space.to_attr(),
-                space_source=space.source, start={"reflex": start.reflex,
+                space_source=space.source, start={"reflex": start.to_dict()["reflex"],
                                                   "options": start.options},
                 start_name=start.name,
                 task=dataclasses.asdict(task),
