@@ -300,3 +300,15 @@ def test_analyze_reports_every_metric_and_rf_and_bfsh_on_a_nine_muscle_walk(walk
     assert 50.0 < m["peaks"]["knee_peak_flexion_swing"]["value"] < 80.0
     for fig in ("stimulation.png", "muscle_forces.png"):
         assert (walk / "figures" / fig).stat().st_size > 0
+
+
+def test_an_optimiser_space_may_name_the_swing_knee_gains():
+    from geyer_env.optimize import space as sp
+
+    s = sp.from_mapping({"space": {"G_RF": {"low": 1.0, "high": 3.0},
+                                   "G_SOL": {"low": 1.0, "high": 1.5}}})
+    assert s.names == ["G_SOL", "G_RF"]  # Table I first, then the swing-knee gains
+    start = pr.load("gh2010-rf-bfsh")
+    assert s.start_values(start) == {"G_SOL": 1.2, "G_RF": start.knee["G_RF"]}
+    with pytest.raises(ConfigError, match="G_RF"):
+        sp.from_mapping({"space": {"G_RF": {"low": 1.0, "high": 200.0}}})
