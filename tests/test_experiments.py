@@ -177,6 +177,7 @@ def test_aged_fitness_local_readaptation_starts_the_aged_studies_from_the_young_
     assert "theta_ref" in young_study.user_attrs["space"]
 
 
+@pytest.mark.slow  # exploratory research; its script's short run stays in CI
 def test_aged_fitness_aged_start_and_space_change_only_the_aged_studies(tmp_path: Path) -> None:
     import math
 

@@ -189,6 +189,7 @@ def test_trend_reach_scores_each_trial_by_the_trends_of_its_walk(short_study,
     assert values == sorted(values) and len(set(values)) == 5
 
 
+@pytest.mark.slow  # exploratory research; its script's short run stays in CI
 def test_the_shipped_reach_set_confirms_its_documented_count(tmp_path: Path) -> None:
     """``experiments/params/aged-1.3-reach17.toml`` (trend_reach.md): walked 60 s under
     --condition aged it keeps 1.3 m/s and confirms 17 of the 23 trends against
