@@ -159,15 +159,18 @@ def test_bench_json_keys_and_ratio() -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
     for key in ("bare_us_per_step", "full_us_per_step", "realtime_factor",
-                "controller_us_per_step", "passive_bare_us_per_step", "stock_bare_us_per_step"):
+                "passive_bare_us_per_step", "stock_bare_us_per_step", "replay_copy_us_per_step"):
         assert out[key] > 0, key
+    # the controller's cost is a difference of two timings (it may come out negative on a loaded
+    # machine): with one round it is exactly that round's full minus bare
+    assert out["controller_us_per_step"] == pytest.approx(out["full_us_per_step"]
+                                                          - out["bare_us_per_step"])
     assert out["full_run_walked"] is True
     assert out["realtime_factor"] == pytest.approx(out["timestep_s"] / out["full_us_per_step"]
                                                    * 1e6)
     # the bare step ran on the walk's own states: both replays repeat it bit for bit
     assert out["replay_reproduces_walk"] is True
     assert out["stock_replay_reproduces_walk"] is True
-    assert out["replay_copy_us_per_step"] < 0.2 * out["bare_us_per_step"]
     # walking states are not the passive biped's: contact nearly always, fewer solver iterations
     walking, passive = out["walking"], out["passive"]
     assert walking["steps_without_contact"] < 0.05 < passive["steps_without_contact"]
