@@ -100,7 +100,7 @@ nav:
   - Experiments:
       - Index: experiments.md
       - A human young gait (in progress): experiments/human_gait.md
-      - The young set (young-1.3): experiments/young_1_3.md
+      - The young set (young-1.3-thesis): experiments/young_1_3.md
       - The aged sets: experiments/aged_sets.md
       - Does the fitness decide the trends?: experiments/aged_fitness.md
       - Spasticity: experiments/spasticity.md

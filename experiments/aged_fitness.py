@@ -5,11 +5,11 @@ effort term and several optimiser seeds, then score each seed's trio on the 23 t
                                        [--trials 800] [--trial-duration 20] [--walk 60]
                                        [--limit-penalty W] [--grf-penalty W] [--grf-max BW]
                                        [--head-penalty W] [--head-height M]
-                                       [--start young-1.3] [--out runs/aged_fitness] [--short]
+                                       [--start young-1.3-thesis] [--out runs/aged_fitness] [--short]
                                        [--readapt global|local] [--aged-condition NAME ...]
                                        [--aged-start PARAMS] [--aged-space SPACE]
 
-For each seed: three ``geyer-gait optimize`` studies from ``--start`` (default ``young-1.3``;
+For each seed: three ``geyer-gait optimize`` studies from ``--start`` (default ``young-1.3-thesis``;
 TPE, Table I space, one worker, so a study is reproducible from its seed): young at 1.3 m/s
 healthy, aged at 1.0 and 1.3 m/s under ``--condition aged``, all with the same ``--effort``
 and gait measures (``--limit-penalty``, ``--grf-penalty``, ``--head-penalty``:
@@ -39,7 +39,7 @@ from runner import optimize_cmd, run_all  # noqa: E402
 from geyer_env.cliargs import add_gait_measure_args  # noqa: E402
 from geyer_env.fitness import EFFORTS  # noqa: E402
 
-START = "young-1.3"
+START = "young-1.3-thesis"
 #: run name of the study -> (target speed [m/s], conditions)
 TARGETS = {"young": ("1.3", []), "aged-1.0": ("1.0", ["aged"]), "aged-1.3": ("1.3", ["aged"])}
 

@@ -1,4 +1,4 @@
-"""The aged-versus-young study: young-1.3 against aged-1.0 and aged-1.3 (thesis chapter 4).
+"""The aged-versus-young study: young-1.3-thesis against aged-1.0 and aged-1.3 (thesis chapter 4).
 
     python experiments/aged_vs_young.py [--duration 60] [--out runs/aged_vs_young] [--short]
                                         [--fitness force|metabolic] [--set RUN=PARAMS ...]
@@ -25,7 +25,7 @@ import runner  # noqa: E402
 REPO = runner.REPO
 
 # (run name, parameter set, conditions)
-MODELS = [("young", "young-1.3", []),
+MODELS = [("young", "young-1.3-thesis", []),
           ("aged-1.0", "aged-1.0", ["aged"]),
           ("aged-1.3", "aged-1.3", ["aged"])]
 AGED = ("aged-1.0", "aged-1.3")

@@ -7,7 +7,7 @@
 
 Walks ``aged-1.0`` and ``aged-1.3`` under the ``aged`` condition with the shipped bilateral
 ``exo-ankle`` profile scaled to peak torques 0-30 N m (condition files written into
-OUT/conditions/; 0 N m is the model without the device), and ``young-1.3`` healthy as the
+OUT/conditions/; 0 N m is the model without the device), and ``young-1.3-thesis`` healthy as the
 reference. The reflexes are those adapted without the device (a first-time user, no
 re-adaptation). With ``--adapt-trials N`` each aged set is also re-adapted with the optimiser
 (``geyer-gait optimize --condition aged --condition <30 N m exo>``, its own target speed and
@@ -43,7 +43,7 @@ from runner import (  # noqa: E402
 )
 
 MODELS = ("aged-1.0", "aged-1.3")
-YOUNG = "young-1.3"
+YOUNG = "young-1.3-thesis"
 PEAK_TORQUES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)  # N m; the shipped profile has 30
 SHORT_DURATION = 10.0
 SHORT_TORQUES = (0.0, 10.0)

@@ -11,7 +11,7 @@ reference), their C4 (self-selected) and C5 (fast) conditions' mean curves and S
 interpolated linearly in speed to 1.3 m/s, as the issue's table does. Human data judge the
 gaits here; nothing of them enters an objective.
 
-    python experiments/human_gait.py [--sets young-1.3 default FILE.toml ...]
+    python experiments/human_gait.py [--sets young-1.3-thesis default FILE.toml ...]
         [--studies young-pad-seed1 ...] [--storage-dir runs/studies] [--walk 60]
         [--out experiments]
 
@@ -45,7 +45,7 @@ from geyer_env.summary import package_versions, summarize  # noqa: E402
 SPEED = 1.3  # m/s, the target speed and the speed the reference is interpolated to
 CURVES = ("hip_flexion_deg", "knee_flexion_deg", "ankle_dorsiflexion_deg", "grf_vertical_BW")
 MOMENTS = ("knee_extension_moment_Nm_per_kg", "hip_extension_moment_Nm_per_kg")
-#: The issue's targets for young-1.3: (measure, low, high); None = unbounded.
+#: The issue's targets for young-1.3-thesis: (measure, low, high); None = unbounded.
 TARGETS = (
     ("speed_m_s", 1.25, 1.35),
     ("cadence_steps_per_min", 100.0, 122.0),
@@ -201,7 +201,7 @@ def convergence_figure(path: Path, studies: list[dict]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--sets", nargs="*", default=["young-1.3", "default"])
+    p.add_argument("--sets", nargs="*", default=["young-1.3-thesis", "default"])
     p.add_argument("--studies", nargs="*", default=[])
     p.add_argument("--storage-dir", default="runs/studies")
     p.add_argument("--walk", type=float, default=60.0)

@@ -3,7 +3,7 @@
     python experiments/spasticity.py [--duration 30] [--out runs/spasticity]
                                      [--figure experiments/spasticity.png] [--short]
 
-Walks ``young-1.3`` healthy, with the shipped ``spastic-plantarflexors`` condition (three seeds
+Walks ``young-1.3-thesis`` healthy, with the shipped ``spastic-plantarflexors`` condition (three seeds
 of its random stimulation factor), with the unilateral ``hemiparetic-r`` condition, and over a
 severity sweep of the stretch-velocity hyper-reflex gain (condition files written into
 OUT/conditions/, the shipped condition with only ``velocity_gain`` changed). Each run is
@@ -34,7 +34,7 @@ from runner import (  # noqa: E402
     simulate_cmd,
 )
 
-PARAMS = "young-1.3"
+PARAMS = "young-1.3-thesis"
 SPASTIC = "spastic-plantarflexors"
 SEEDS = (0, 1, 2)
 VELOCITY_GAINS = (0.0, 0.1, 0.2, 0.4, 0.8)  # per l_opt/s; the shipped condition has 0.1

@@ -3,7 +3,7 @@
 Question: can a user screen parameter sets at 1 ms (half the steps) and trust the result?
 Answer (measured, 60 s walks; experiments/timestep_proxy.md): no. A 1 ms step costs about as
 much as a 0.5 ms one, so a walk takes half the time, but the gait of a set tuned at 0.5 ms
-changes: young-1.3 and Table I walk 0.10 m/s slower with 3.5-5.6 fewer steps/min and a higher
+changes: young-1.3-thesis and Table I walk 0.10 m/s slower with 3.5-5.6 fewer steps/min and a higher
 GRF peak, and aged-1.0-metabolic falls after 28 s. Screen at 1 ms only what is re-checked at
 0.5 ms.
 

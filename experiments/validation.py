@@ -1,7 +1,7 @@
 """Validation of the reflex adaptation (thesis 3.2.7, Table 3.1): recover a known gait.
 
 The known gait is Table I (``gh2010``) on this model. The optimiser starts elsewhere (the
-re-tuned ``young-1.3`` set, a different gait) and searches the wide Table I tolerance ranges
+re-tuned ``young-1.3-thesis`` set, a different gait) and searches the wide Table I tolerance ranges
 (``table1`` space) for a set that walks at the known gait's speed; the fitness's effort term
 keeps the effort low. Like the thesis, the result is judged by the speed and the expended
 energy it attains against the objective, not by the parameter values (many sets give the same
@@ -60,9 +60,9 @@ def main() -> None:
     best_file = out / "best.toml"
     optimize(Config(study=study, storage=f"sqlite:///{(out / 'validation.db').resolve()}",
                     sampler=args.sampler, trials=args.trials, workers=args.workers,
-                    target_speed=target, duration=args.duration, params="young-1.3",
+                    target_speed=target, duration=args.duration, params="young-1.3-thesis",
                     space="table1", seed=args.seed, export=str(best_file), quiet=True))
-    start = gait("young-1.3", args.check_duration)
+    start = gait("young-1.3-thesis", args.check_duration)
     found = gait(pr.load(best_file), args.check_duration)
     result = {
         "target_speed_m_s": target, "trials": args.trials, "trial_duration_s": args.duration,
@@ -73,7 +73,7 @@ def main() -> None:
     (out / "validation.json").write_text(json.dumps(result, indent=2) + "\n")
     e_ratio = found["effort_mean_F_over_Fmax"] / known["effort_mean_F_over_Fmax"]
     c_ratio = found["cot_umberger_J_per_kg_m"] / known["cot_umberger_J_per_kg_m"]
-    print("Table 3.1 (this model)        objective   start (young-1.3)   attained")
+    print("Table 3.1 (this model)        objective   start (young-1.3-thesis)   attained")
     print(f"speed [m/s]                   {known['speed_m_s']:9.3f}   {start['speed_m_s']:17.3f}"
           f"   {found['speed_m_s']:8.3f}")
     print(f"effort (mean F/F_max)         {'100 %':>9}   "

@@ -100,7 +100,7 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
 
 
 def test_aged_fitness_experiment_short(tmp_path: Path) -> None:
-    # two trials per study: each study's best is its start, young-1.3, which falls under aged
+    # two trials per study: each study's best is its start, young-1.3-thesis, which falls under aged
     out = tmp_path / "af"
     r = run("aged_fitness.py", "--seeds", "3", "--trials", "2", "--trial-duration", "2",
             "--short", "--out", str(out), cwd=tmp_path)
@@ -193,8 +193,8 @@ def test_aged_fitness_aged_start_and_space_change_only_the_aged_studies(tmp_path
             "--out", str(out), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "aged_fitness.json").read_text())
-    assert res["aged_start"] == str(lean) and res["start"] == "young-1.3"
-    young = pr.load("young-1.3").reflex
+    assert res["aged_start"] == str(lean) and res["start"] == "young-1.3-thesis"
+    young = pr.load("young-1.3-thesis").reflex
 
     def study(name: str) -> optuna.Study:
         return optuna.load_study(study_name=f"{name}-umberger-s5",
@@ -455,7 +455,7 @@ def test_power_distribution_reads_the_phase_peaks_of_every_model(tmp_path: Path)
 
 
 def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -> None:
-    # a real two-trial study from young-1.3 (trial 0 is the start set itself, which walks at
+    # a real two-trial study from young-1.3-thesis (trial 0 is the start set itself, which walks at
     # 1.30 m/s); the survey rebuilds its trials, walks and reads their power bursts
     import optuna
 
@@ -464,7 +464,7 @@ def test_young_power_survey_rewalks_the_best_trials_of_a_study(tmp_path: Path) -
     r = subprocess.run([sys.executable, "-m", "geyer_env.cli", "optimize", "--study", "ys",
                         "--storage", f"sqlite:///{db}", "--sampler", "random", "--trials", "2",
                         "--workers", "1", "--duration", "2", "--target-speed", "1.3",
-                        "--params", "young-1.3", "--seed", "1", "--quiet"],
+                        "--params", "young-1.3-thesis", "--seed", "1", "--quiet"],
                        capture_output=True, text=True, env=env, timeout=600, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "survey"
@@ -545,7 +545,7 @@ def test_the_experiments_data_files_load_as_declared() -> None:
     from geyer_env.controllers import params as pr
     from geyer_env.optimize import space as sp
 
-    young = pr.load("young-1.3")
+    young = pr.load("young-1.3-thesis")
     declared = {"young-1.3-lean4.toml": {"theta_ref"},
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
                 "young-1.3-lead.toml": {"lead_leg_hip_drive"},
@@ -567,7 +567,7 @@ def test_the_experiments_data_files_load_as_declared() -> None:
         p = pr.load(f)
         changed = {k for k in young.reflex if p.reflex[k] != young.reflex[k]}
         changed |= {k for k in young.options if p.options[k] != young.options[k]}
-        assert changed == declared[f.name], f"{f.name} changes {changed} of young-1.3"
+        assert changed == declared[f.name], f"{f.name} changes {changed} of young-1.3-thesis"
     hamrect = pr.load(REPO / "experiments/params/young-1.3-hamrect.toml")
     assert hamrect.options["ham_hfl_rectified"] is True and hamrect.reflex["G_HFL"] == 1.0
     assert pr.load(REPO / "experiments/params/young-1.3-retraction.toml").options[
@@ -620,7 +620,7 @@ def test_human_gait_reference_is_the_adults_interpolated_in_speed() -> None:
 
 
 def test_human_gait_measures_the_artefacts_and_reads_a_study(tmp_path: Path) -> None:
-    """On a real walk the measures find what the issue reports of the thesis' young-1.3: the
+    """On a real walk the measures find what the issue reports of the thesis' young-1.3-thesis: the
     stance knee below 2 deg (on its soft limit) and a GRF far above 1.5 BW; a real study's
     convergence is read from its storage."""
     r = subprocess.run([sys.executable, "-m", "geyer_env.cli", "optimize", "--study", "hg",
@@ -630,7 +630,7 @@ def test_human_gait_measures_the_artefacts_and_reads_a_study(tmp_path: Path) -> 
                        text=True, cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(REPO)),
                        timeout=300)
     assert r.returncode == 0, r.stderr
-    res = run("human_gait.py", "--sets", "young-1.3", "--walk", "12", "--studies", "hg",
+    res = run("human_gait.py", "--sets", "young-1.3-thesis", "--walk", "12", "--studies", "hg",
               "--storage-dir", str(tmp_path), "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     out = json.loads((tmp_path / "out" / "human_gait.json").read_text())

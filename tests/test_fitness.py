@@ -31,9 +31,9 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def walks():
-    """young-1.3 for 2 s scored without and with the gait measures (same motion)."""
-    off = Simulation("young-1.3", task=Task(duration=DUR))
-    on = Simulation("young-1.3", task=Task(duration=DUR, w_limit=2.0, w_grf=3.0, grf_max=1.2))
+    """young-1.3-thesis for 2 s scored without and with the gait measures (same motion)."""
+    off = Simulation("young-1.3-thesis", task=Task(duration=DUR))
+    on = Simulation("young-1.3-thesis", task=Task(duration=DUR, w_limit=2.0, w_grf=3.0, grf_max=1.2))
     return off, off.run(DUR, record=True), on, on.run(DUR, record=True)
 
 
@@ -76,21 +76,21 @@ def test_out_of_range_gait_measure_weights_are_refused_by_name(field, value):
 
 
 def test_simulate_records_its_gait_measures_in_the_summary(tmp_path):
-    r = cli("simulate", "--params", "young-1.3", "--duration", "1", "--limit-penalty", "2",
+    r = cli("simulate", "--params", "young-1.3-thesis", "--duration", "1", "--limit-penalty", "2",
             "--grf-penalty", "1", "--grf-max", "1.3", "--out", "walk", "--quiet", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "walk" / "summary.json").read_text())
     assert s["gait_measures"] == {"w_limit": 2.0, "w_grf": 1.0, "grf_max_bw": 1.3,
                                   "w_head": 0.0, "head_height_m": 0.65, "w_ankle_limit": 0.0,
                                   "w_activation": 0.0}
-    r = cli("simulate", "--params", "young-1.3", "--duration", "1", "--grf-max", "0.1",
+    r = cli("simulate", "--params", "young-1.3-thesis", "--duration", "1", "--grf-max", "0.1",
             "--out", "bad", "--quiet", cwd=tmp_path)
     assert r.returncode != 0 and "grf_max" in r.stderr and "[0.5, 10]" in r.stderr
 
 
 def test_a_study_scores_trials_with_its_gait_measures_and_keeps_them(tmp_path):
     args = ["optimize", "--study", "gm", "--sampler", "random", "--trials", "1",
-            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3", "--quiet"]
+            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3-thesis", "--quiet"]
     r = cli(*args, "--limit-penalty", "2", "--grf-penalty", "1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     storage = f"sqlite:///{tmp_path / 'runs' / 'studies' / 'gm.db'}"
@@ -98,8 +98,8 @@ def test_a_study_scores_trials_with_its_gait_measures_and_keeps_them(tmp_path):
     assert (study.user_attrs["w_limit"], study.user_attrs["w_grf"],
             study.user_attrs["grf_max_bw"]) == (2.0, 1.0, 1.5)
     task = Task(target_speed=1.3, duration=1.0, w_limit=2.0, w_grf=1.0)
-    ref = Simulation("young-1.3", task=task, cutoffs=Cutoffs()).run(1.0)
-    plain = Simulation("young-1.3", task=Task(target_speed=1.3, duration=1.0),
+    ref = Simulation("young-1.3-thesis", task=task, cutoffs=Cutoffs()).run(1.0)
+    plain = Simulation("young-1.3-thesis", task=Task(target_speed=1.3, duration=1.0),
                        cutoffs=Cutoffs()).run(1.0)
     assert study.trials[0].value == ref.episode_return < plain.episode_return
     # resuming with another weight would mix incomparable values: refused, nothing lost
@@ -111,7 +111,7 @@ def test_a_study_scores_trials_with_its_gait_measures_and_keeps_them(tmp_path):
 
 def test_exported_set_names_the_fitness_it_was_found_with(tmp_path):
     r = cli("optimize", "--study", "ex", "--sampler", "random", "--trials", "1",
-            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3", "--quiet",
+            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3-thesis", "--quiet",
             "--effort", "umberger", "--limit-penalty", "2", "--condition", "aged",
             "--seed", "7", "--export", "best.toml", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -136,9 +136,9 @@ def test_head_point_kinematics_of_a_rigid_trunk():
 
 @pytest.fixture(scope="module")
 def head_walks():
-    """young-1.3 for 2 s, plain and with a head penalty at a 0.7 m head."""
-    off = Simulation("young-1.3", task=Task(duration=DUR, head_height=0.7))
-    on = Simulation("young-1.3", task=Task(duration=DUR, w_head=1.5, head_height=0.7))
+    """young-1.3-thesis for 2 s, plain and with a head penalty at a 0.7 m head."""
+    off = Simulation("young-1.3-thesis", task=Task(duration=DUR, head_height=0.7))
+    on = Simulation("young-1.3-thesis", task=Task(duration=DUR, w_head=1.5, head_height=0.7))
     return off.run(DUR, record=True), on, on.run(DUR, record=True)
 
 
@@ -177,7 +177,7 @@ def test_head_penalty_is_the_head_acceleration_in_g(head_walks):
 
 @pytest.mark.parametrize("effort, p", [("activation2", 2), ("activation3", 3)])
 def test_activation_effort_is_the_mean_power_of_the_activations(effort, p):
-    sim = Simulation("young-1.3", task=Task(duration=1.0, effort=effort))
+    sim = Simulation("young-1.3-thesis", task=Task(duration=1.0, effort=effort))
     res = sim.run(1.0, record=True)
     act = np.stack([res.column(c) for c in res.columns if c.startswith("A_")], axis=1)
     assert act.shape[1] == 14
@@ -187,13 +187,13 @@ def test_activation_effort_is_the_mean_power_of_the_activations(effort, p):
 
 
 def test_head_measure_and_activation_effort_from_the_command_line(tmp_path):
-    r = cli("simulate", "--params", "young-1.3", "--duration", "0.5", "--head-penalty", "2",
+    r = cli("simulate", "--params", "young-1.3-thesis", "--duration", "0.5", "--head-penalty", "2",
             "--head-height", "0.6", "--effort", "activation2", "--out", "walk", "--quiet",
             cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "walk" / "summary.json").read_text())
     assert s["gait_measures"]["w_head"] == 2.0 and s["gait_measures"]["head_height_m"] == 0.6
     assert s["effort"] == "activation2"
-    r = cli("simulate", "--params", "young-1.3", "--duration", "0.5", "--head-height", "0.9",
+    r = cli("simulate", "--params", "young-1.3-thesis", "--duration", "0.5", "--head-height", "0.9",
             "--out", "bad", "--quiet", cwd=tmp_path)
     assert r.returncode != 0 and "head_height" in r.stderr and "[0, 0.8]" in r.stderr

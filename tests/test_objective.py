@@ -92,7 +92,7 @@ def test_out_of_range_weight_in_a_file_names_the_field(tmp_path):
 
 @pytest.fixture(scope="module")
 def gait_walk():
-    sim = Simulation("young-1.3", task=Task(duration=DUR, objective="gait"))
+    sim = Simulation("young-1.3-thesis", task=Task(duration=DUR, objective="gait"))
     return sim, sim.run(DUR, record=True)
 
 
@@ -129,12 +129,12 @@ def test_each_term_is_its_measure_on_the_recorded_walk(gait_walk):
               "activation": task.w_activation * alpha, "effort": task.w_effort * cot}
     for name, series in expect.items():
         assert res.terms[name] == pytest.approx(scale * series.sum(), rel=1e-9), name
-    assert res.terms["limit_knee"] > 0.05  # young-1.3 leans on its knee limit (the artefact)
+    assert res.terms["limit_knee"] > 0.05  # young-1.3-thesis leans on its knee limit (the artefact)
 
 
 def test_the_thesis_objective_scores_the_same_walk_as_before(gait_walk):
     _, gait = gait_walk
-    thesis = Simulation("young-1.3", task=Task(duration=DUR)).run(DUR, record=True)
+    thesis = Simulation("young-1.3-thesis", task=Task(duration=DUR)).run(DUR, record=True)
     assert np.array_equal(thesis.records[:, 1:60], gait.records[:, 1:60])  # same motion
     assert thesis.terms["limit_knee"] == 0.0 and thesis.terms["effort"] > 0
     assert thesis.episode_return > gait.episode_return
@@ -142,7 +142,7 @@ def test_the_thesis_objective_scores_the_same_walk_as_before(gait_walk):
 
 def test_the_env_scores_with_its_objective_like_the_fast_path(gait_walk):
     _, res = gait_walk
-    env = WalkerEnv("young-1.3", max_episode_seconds=DUR, objective="gait", frame_skip=10,
+    env = WalkerEnv("young-1.3-thesis", max_episode_seconds=DUR, objective="gait", frame_skip=10,
                     action_mode="residual")
     env.reset(seed=0)
     total, info = 0.0, {}
@@ -156,7 +156,7 @@ def test_the_env_scores_with_its_objective_like_the_fast_path(gait_walk):
 
 
 def test_simulate_writes_the_objective_and_its_terms(tmp_path):
-    r = cli("simulate", "--params", "young-1.3", "--duration", "1", "--objective", "gait",
+    r = cli("simulate", "--params", "young-1.3-thesis", "--duration", "1", "--objective", "gait",
             "--head-penalty", "0", "--out", "walk", "--quiet", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "walk" / "summary.json").read_text())
@@ -165,14 +165,14 @@ def test_simulate_writes_the_objective_and_its_terms(tmp_path):
     assert set(s["fitness_terms"]) == set(TERMS) and s["fitness_terms"]["head"] == 0.0
     penalties = sum(v for k, v in s["fitness_terms"].items() if k != "alive")
     assert s["fitness_terms"]["alive"] - penalties == pytest.approx(s["fitness"], abs=1e-8)
-    r = cli("simulate", "--params", "young-1.3", "--duration", "1", "--objective", "quick",
+    r = cli("simulate", "--params", "young-1.3-thesis", "--duration", "1", "--objective", "quick",
             "--out", "bad", "--quiet", cwd=tmp_path)
     assert r.returncode != 0 and "objective 'quick' not found" in r.stderr
 
 
 def test_a_study_records_its_objective_and_every_trials_terms(tmp_path):
     args = ["optimize", "--study", "g", "--sampler", "random", "--trials", "2",
-            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3", "--quiet"]
+            "--target-speed", "1.3", "--duration", "1", "--params", "young-1.3-thesis", "--quiet"]
     r = cli(*args, "--objective", "gait", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     storage = f"sqlite:///{tmp_path / 'runs' / 'studies' / 'g.db'}"
@@ -183,7 +183,7 @@ def test_a_study_records_its_objective_and_every_trials_terms(tmp_path):
         assert set(terms) == set(TERMS)
         assert terms["alive"] - sum(v for k, v in terms.items() if k != "alive") == \
             pytest.approx(t.value, abs=1e-6)
-    start = Simulation("young-1.3", task=Task(1.3, 1.0, objective="gait"),
+    start = Simulation("young-1.3-thesis", task=Task(1.3, 1.0, objective="gait"),
                        cutoffs=Cutoffs()).run(1.0)
     assert study.trials[0].value == start.episode_return
     r = cli(*args[:6], "3", *args[7:], "--objective", "thesis", cwd=tmp_path)
@@ -214,7 +214,7 @@ def test_the_stop_rule_waits_for_a_flat_window():
 
 def test_a_cmaes_study_stops_when_converged_and_says_so(tmp_path):
     r = cli("optimize", "--study", "c", "--sampler", "cmaes", "--trials", "60",
-            "--target-speed", "1.3", "--duration", "0.5", "--params", "young-1.3",
+            "--target-speed", "1.3", "--duration", "0.5", "--params", "young-1.3-thesis",
             "--space", "local", "--sigma0", "0.05", "--converge-window", "4",
             "--converge-tol", "100", "--quiet", cwd=tmp_path)
     assert r.returncode == 0, r.stderr

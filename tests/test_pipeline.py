@@ -189,7 +189,7 @@ def declared_pair() -> dict[str, np.ndarray]:
 def test_the_contacts_simulated_use_the_declared_solref_friction_and_solimp() -> None:
     want = declared_pair()
     assert want["solref"].tolist() == [0.03, 1.0]
-    sim = Simulation("young-1.3")
+    sim = Simulation("young-1.3-thesis")
     sim.run(1.5)
     d = sim.data
     assert d.ncon >= 1  # mid-walk: a foot is on the ground
@@ -219,10 +219,10 @@ def test_geyer_contact_switches_mujocos_contact_off() -> None:
 
 
 # ---- the bench's replay ------------------------------------------------------------------------
-@pytest.mark.parametrize("kw", [{"params": "young-1.3"},
+@pytest.mark.parametrize("kw", [{"params": "young-1.3-thesis"},
                                 {"params": "default", "conditions": ["push", "exo-ankle"]},
                                 {"params": "gh2010", "contact": "geyer"}],
-                         ids=["young-1.3", "push+exo", "geyer-contact"])
+                         ids=["young-1.3-thesis", "push+exo", "geyer-contact"])
 def test_replaying_the_logged_forces_repeats_the_walk_bit_for_bit(kw: dict) -> None:
     """MuJoCo alone, fed each step's logged qfrc/xfrc_applied from the walk's initial state,
     walks the same states: the bench's bare step is timed on walking states."""

@@ -16,7 +16,7 @@ from geyer_env.analysis.compare import compare
 from geyer_env.analysis.robust_trends import format_table, robust_trends
 
 REPO = Path(__file__).resolve().parent.parent
-PAIRS = (("young-1.3", "aged-1.3"), ("young-1.3-metabolic", "aged-1.3-metabolic"))
+PAIRS = (("young-1.3-thesis", "aged-1.3"), ("young-1.3-metabolic", "aged-1.3-metabolic"))
 
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -71,5 +71,5 @@ def test_one_pair_has_no_spread_and_the_command_reports_it(runs: Path) -> None:
     assert len(res["pairs"]) == 2 and len(res["trends"]) == 23
     text = format_table(res)
     assert f"confirmed in every pair: {res['confirmed_in_every_pair']} of 23" in text
-    r = cli("compare-pairs", "--pair", "young-1.3", "no-such-run", cwd=runs)
+    r = cli("compare-pairs", "--pair", "young-1.3-thesis", "no-such-run", cwd=runs)
     assert r.returncode == 2 and "no-such-run" in r.stderr and len(r.stderr.splitlines()) == 1

@@ -84,8 +84,8 @@ def test_study_script_short(short_study) -> None:
         sys.path.remove(str(EXP))
     assert avy._reusable(out / "aged-1.0", 10.0, "aged-1.0", ["aged"])
     assert not avy._reusable(out / "aged-1.0", 10.0, "aged-1.0", ["aged", "weak-plantarflexors"])
-    assert not avy._reusable(out / "young", 10.0, "young-1.3", ["aged"])
-    assert not avy._reusable(out / "young", 20.0, "young-1.3", [])
+    assert not avy._reusable(out / "young", 10.0, "young-1.3-thesis", ["aged"])
+    assert not avy._reusable(out / "young", 20.0, "young-1.3-thesis", [])
 
 
 def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
@@ -103,7 +103,7 @@ def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
                        capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     res = json.loads(js.read_text())
-    young = pr.load("young-1.3")
+    young = pr.load("young-1.3-thesis")
     for a in ("aged-1.0", "aged-1.3"):
         aged = pr.load(a)
         restored = pr.load(out / f"1-{a}" / "params.toml")

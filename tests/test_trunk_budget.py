@@ -18,7 +18,7 @@ import trunk_budget as tb  # noqa: E402
 @pytest.fixture(scope="module")
 def walk(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("budget") / "young"
-    assert cli.main(["simulate", "--params", "young-1.3", "--duration", "10", "--record-hz",
+    assert cli.main(["simulate", "--params", "young-1.3-thesis", "--duration", "10", "--record-hz",
                      "500", "--out", str(out), "--quiet"]) == 0
     return out
 

@@ -115,7 +115,7 @@ def test_a_diverging_simulation_ends_as_a_fall_with_its_reason() -> None:
 
 def test_young_1_3_walks_at_its_target_speed() -> None:
     """The shipped re-tuned set (experiments/young_1_3.md): 1.3 +- 0.05 m/s, no fall."""
-    sim = Simulation("young-1.3")
+    sim = Simulation("young-1.3-thesis")
     res = sim.run(15.0, record=True, record_every=20)
     s = summarize(res, sim.biped.body_weight)
     assert not s["fell"] and s["steady_state"]
@@ -124,7 +124,7 @@ def test_young_1_3_walks_at_its_target_speed() -> None:
 
 @pytest.mark.slow
 def test_young_1_3_walks_60s_at_1_3() -> None:
-    sim = Simulation("young-1.3")
+    sim = Simulation("young-1.3-thesis")
     res = sim.run(60.0, record=True, record_every=20)
     s = summarize(res, sim.biped.body_weight)
     assert not s["fell"] and s["time_alive_s"] == pytest.approx(60.0)
