@@ -5,7 +5,8 @@ effort term and several optimiser seeds, then score each seed's trio on the 23 t
                                        [--trials 800] [--trial-duration 20] [--walk 60]
                                        [--limit-penalty W] [--grf-penalty W] [--grf-max BW]
                                        [--head-penalty W] [--head-height M]
-                                       [--start young-1.3-thesis] [--out runs/aged_fitness] [--short]
+                                       [--start young-1.3-thesis] [--out runs/aged_fitness]
+        [--short]
                                        [--readapt global|local] [--aged-condition NAME ...]
                                        [--aged-start PARAMS] [--aged-space SPACE]
 

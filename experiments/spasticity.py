@@ -3,7 +3,8 @@
     python experiments/spasticity.py [--duration 30] [--out runs/spasticity]
                                      [--figure experiments/spasticity.png] [--short]
 
-Walks ``young-1.3-thesis`` healthy, with the shipped ``spastic-plantarflexors`` condition (three seeds
+Walks ``young-1.3-thesis`` healthy, with the shipped ``spastic-plantarflexors`` condition (three
+seeds
 of its random stimulation factor), with the unilateral ``hemiparetic-r`` condition, and over a
 severity sweep of the stretch-velocity hyper-reflex gain (condition files written into
 OUT/conditions/, the shipped condition with only ``velocity_gain`` changed). Each run is

@@ -116,6 +116,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--storage", default=None, help="Optuna storage URL (default: sqlite file "
                    "runs/studies/NAME.db)")
     r.add_argument("--out", default=None, help="output folder (default runs/studies/NAME)")
+    r.add_argument("--export", default=None, metavar="FILE",
+                   help="also write the best trial's parameters to this TOML file")
+    r.add_argument("--budget", type=int, default=None, metavar="N",
+                   help="with --export: the best of the study's first N trials (compare studies "
+                        "at the same number of evaluations)")
     from geyer_env.analysis.cli import add_subcommands
 
     add_subcommands(sub)
@@ -264,8 +269,20 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def cmd_study_report(args: argparse.Namespace) -> int:
+    from geyer_env.errors import ConfigError
     from geyer_env.optimize.report import write_report
 
+    if args.budget is not None and args.export is None:
+        raise ConfigError("--budget applies to --export only")
+    if args.export is not None:  # first: a bad --budget is refused before anything is written
+        import optuna
+
+        from geyer_env.optimize.study import export_best, load_existing
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        path = export_best(load_existing(args.study, args.storage), args.export,
+                           budget=args.budget)
+        print(f"best parameters written to {path}")
     out = write_report(args.study, storage=args.storage, out=args.out)
     print(f"report of study {args.study} in {out}")
     return 0

@@ -33,7 +33,8 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 def walks():
     """young-1.3-thesis for 2 s scored without and with the gait measures (same motion)."""
     off = Simulation("young-1.3-thesis", task=Task(duration=DUR))
-    on = Simulation("young-1.3-thesis", task=Task(duration=DUR, w_limit=2.0, w_grf=3.0, grf_max=1.2))
+    on = Simulation("young-1.3-thesis",
+                    task=Task(duration=DUR, w_limit=2.0, w_grf=3.0, grf_max=1.2))
     return off, off.run(DUR, record=True), on, on.run(DUR, record=True)
 
 

@@ -316,6 +316,24 @@ def test_study_report_writes_figures_and_the_trial_csv(random_study, monkeypatch
     assert {"value", "fail_reason", "fall_reason", "k_lean"} <= set(rows[0])
 
 
+def test_study_report_exports_the_best_of_the_first_n_trials(random_study, monkeypatch):
+    """--export --budget N: the best trial numbered below N, its values, the budget in the header;
+    a budget beyond the study is refused before anything is written."""
+    monkeypatch.chdir(random_study)
+    study = load(random_study, "walk")
+    for n in (1, 3, 4):
+        assert main(["study-report", "walk", "--out", "rep", "--export", f"b{n}.toml",
+                     "--budget", str(n)]) == 0
+        best = max((t for t in study.trials if t.number < n and t.state == TrialState.COMPLETE),
+                   key=lambda t: (t.value, -t.number))
+        exported = pr.load(random_study / f"b{n}.toml")
+        assert exported.reflex == pr.load("default").with_values(**best.params).reflex
+        assert f"best of its first {n} trials" in (random_study / f"b{n}.toml").read_text()
+    assert main(["study-report", "walk", "--out", "rep2", "--export", "b9.toml",
+                 "--budget", "9"]) == 2
+    assert not (random_study / "b9.toml").exists() and not (random_study / "rep2").exists()
+
+
 @pytest.mark.parametrize("sampler", ["gbrt-ei", "cmaes", "tpe"])
 def test_short_study_per_sampler_resumes_to_the_new_total(tmp_path, sampler):
     r = cli(*optimize_args("s", sampler, 3), cwd=tmp_path)

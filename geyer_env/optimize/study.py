@@ -813,11 +813,21 @@ def optimize(cfg: Config) -> dict[str, Any]:
 # --------------------------------------------------------------------------- export
 
 
-def best_params(study: optuna.Study, start: pr.ReflexParams | None = None) \
-        -> tuple[pr.ReflexParams, FrozenTrial]:
-    """The best trial's full parameter set (starting set + the trial's sampled values)."""
-    done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-            if t.value is not None]
+def best_params(study: optuna.Study, start: pr.ReflexParams | None = None,
+                budget: int | None = None) -> tuple[pr.ReflexParams, FrozenTrial]:
+    """The best trial's full parameter set (starting set + the trial's sampled values).
+
+    ``budget``: look only at the study's first ``budget`` trials (trial numbers below it,
+    whatever their state), so that studies run for different lengths are compared at the same
+    number of evaluations."""
+    trials = study.get_trials(deepcopy=False)
+    if budget is not None:
+        if isinstance(budget, bool) or not isinstance(budget, int) or not \
+                1 <= budget <= len(trials):
+            raise ConfigError(f"budget {budget!r} is outside [1, {len(trials)}] (the trials of "
+                              f"study '{study.study_name}')")
+        trials = [t for t in trials if t.number < budget]
+    done = [t for t in trials if t.state == TrialState.COMPLETE and t.value is not None]
     if not done:
         raise ConfigError(f"study '{study.study_name}' has no completed trial to export")
     best = max(done, key=lambda t: (t.value, -t.number))
@@ -835,14 +845,17 @@ def trial_params(study: optuna.Study, trial: FrozenTrial,
     return start.with_values(**split_values(trial.params)[0])
 
 
-def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | None = None) \
-        -> Path:
-    """Write the best trial's parameters as a TOML file that ``simulate --params`` reads."""
-    params, best = best_params(study, start)
+def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | None = None,
+                budget: int | None = None) -> Path:
+    """Write the best trial's parameters as a TOML file that ``simulate --params`` reads
+    (``budget``: the best of the first ``budget`` trials, see :func:`best_params`)."""
+    params, best = best_params(study, start, budget)
     a = study.user_attrs
     gm = {**Task().gait_measure_record(), **{k: a[k] for k, _, _ in GAIT_MEASURE_FIELDS if k in a}}
     path = Path(path)
-    header = (f"Best trial of study '{study.study_name}' (geyer-gait optimize): trial "
+    within = (f" (best of its first {budget} trials; the study has {len(study.trials)})"
+              if budget is not None else "")
+    header = (f"Best trial of study '{study.study_name}'{within} (geyer-gait optimize): trial "
               f"{best.number}, fitness {best.value:.6f}\n"
               f"target speed {a.get('target_speed_m_s')} m/s, duration {a.get('duration_s')} s,"
               f" starting set '{a.get('params')}', sampler {best.user_attrs.get('sampler', '?')}"
