@@ -6,9 +6,9 @@ effort term and several optimiser seeds, then score each seed's trio on the 23 t
                                        [--limit-penalty W] [--grf-penalty W] [--grf-max BW]
                                        [--head-penalty W] [--head-height M]
                                        [--start young-1.3-thesis] [--out runs/aged_fitness]
-        [--short]
-                                       [--readapt global|local] [--aged-condition NAME ...]
-                                       [--aged-start PARAMS] [--aged-space SPACE]
+                                       [--short] [--readapt global|local]
+                                       [--aged-condition NAME ...] [--aged-start PARAMS]
+                                       [--aged-space SPACE]
 
 For each seed: three ``geyer-gait optimize`` studies from ``--start`` (default ``young-1.3-thesis``;
 TPE, Table I space, one worker, so a study is reproducible from its seed): young at 1.3 m/s

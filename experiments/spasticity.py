@@ -4,8 +4,7 @@
                                      [--figure experiments/spasticity.png] [--short]
 
 Walks ``young-1.3-thesis`` healthy, with the shipped ``spastic-plantarflexors`` condition (three
-seeds
-of its random stimulation factor), with the unilateral ``hemiparetic-r`` condition, and over a
+seeds of its random stimulation factor), with the unilateral ``hemiparetic-r`` condition, and over a
 severity sweep of the stretch-velocity hyper-reflex gain (condition files written into
 OUT/conditions/, the shipped condition with only ``velocity_gain`` changed). Each run is
 simulated and analysed with the command line; the script prints and writes (OUT/spasticity.md,

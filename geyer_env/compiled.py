@@ -5,8 +5,7 @@ the fitness terms and the kernel around MuJoCo) works in arrays it is handed and
 nothing. numba's runtime (NRT) would still count references to every array argument and view:
 an atomic increment and decrement each, out of line. Measured on the walking step (callgrind,
 young-1.3-thesis): 2.1k of the compiled code's 9.9k instructions per step, and in a wall-clock
-profile
-about half of the compiled code's time (atomic operations are slow on this VM). ``step_jit``
+profile about half of the compiled code's time (atomic operations are slow on this VM). ``step_jit``
 compiles without the runtime (numba's ``_nrt=False``, the flag of its no-runtime mode), which
 changes no floating-point result; a step function that allocates is refused when it is
 compiled ("NRT required but not enabled"), so allocate in Python and pass the array in.
