@@ -39,6 +39,7 @@ from geyer_env.analysis.cycles import result_run  # noqa: E402
 from geyer_env.analysis.report import Analysis  # noqa: E402
 from geyer_env.conditions import resolve as resolve_conditions  # noqa: E402
 from geyer_env.controllers import params as pr  # noqa: E402
+from geyer_env.fitness import Task  # noqa: E402
 from geyer_env.simulation import Simulation  # noqa: E402
 from geyer_env.summary import package_versions, summarize  # noqa: E402
 
@@ -84,9 +85,12 @@ def reference_at(speed: float = SPEED) -> rf.Reference:
 
 
 def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dict:
-    """Walk ``params`` for ``walk`` s and measure it against the issue's targets."""
+    """Walk ``params`` for ``walk`` s and measure it against the issue's targets; the walk is
+    also scored with the predictive ``gait`` objective at 1.3 m/s over its whole length (the
+    optimiser's own yardstick, over a longer horizon than its trials: ``gait_fitness``)."""
     p = pr.load(params)
-    sim = Simulation(p, conditions=resolve_conditions(conditions))
+    sim = Simulation(p, conditions=resolve_conditions(conditions),
+                     task=Task(target_speed=SPEED, duration=walk, objective="gait"))
     res = sim.run(walk, record=True, record_every=10)
     summary = summarize(res, sim.biped.body_weight)
     summary["params_name"] = p.name
@@ -100,6 +104,9 @@ def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dic
     stance = pct <= toe
     out = {
         "params": params, "name": p.name, "fell": bool(res.fell),
+        "time_alive_s": float(res.time_alive), "fall_reason": res.fall_reason,
+        "gait_fitness": float(res.episode_return), "gait_terms": res.terms,
+        "muscle_set": p.options.get("muscle_set", "gh2010"),
         "foot_contact": p.options["foot_contact"],
         "speed_m_s": st["speed_m_s"], "cadence_steps_per_min": st["cadence_steps_per_min"],
         "step_length_m": st["step_length_m"], "stance_pct": st["stance_pct"],
@@ -216,7 +223,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['name']:28s} {r['speed_m_s']:.3f} m/s {r['cadence_steps_per_min']:.1f}/min "
               f"stance knee {r['stance_knee_peak_deg']:.1f} (min {r['stance_knee_min_deg']:.1f})"
               f" swing knee {r['swing_knee_peak_deg']:.1f} hip {r['hip_range_deg']:.1f} "
-              f"GRF {r['peak_grf_BW']:.2f} BW; targets {r['n_targets_met']}/{len(TARGETS)}")
+              f"GRF {r['peak_grf_BW']:.2f} BW; targets {r['n_targets_met']}/{len(TARGETS)}; "
+              f"gait fitness {r['gait_fitness']:.4f}"
+              + (f"; FELL at {r['time_alive_s']:.1f} s ({r['fall_reason']})" if r["fell"] else ""))
     for s in studies:
         print(f"{s['study']}: {s['complete']} trials in {s['wall_s']:.0f} s, best {s['best']:.4f}"
               f" (trial {s['best_trial']}), converged: {bool(s['converged'])}")
