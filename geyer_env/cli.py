@@ -44,8 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sampling rate of timeseries.csv (default 200 Hz; <= 1/timestep)")
     s.add_argument("--timestep", type=positive("--timestep"), default=None,
                    help="physics time step in s (default: the model's, 0.0005)")
-    s.add_argument("--target-speed", type=positive("--target-speed"), default=1.3,
-                   help="target speed of the fitness [m/s] (default 1.3)")
+    s.add_argument("--target-speed", type=positive("--target-speed"), default=None,
+                   help="target speed of the fitness [m/s] (default 1.3; refused with a "
+                        "self-selected objective such as gait-self-selected: no target speed)")
     s.add_argument("--seed", type=int, default=0,
                    help="seed of the conditions' random numbers (spasticity), stored with the "
                         "results (the model is otherwise deterministic)")
@@ -82,8 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--trials", type=int, required=True,
                    help="total number of trials the study should reach")
     o.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
-    o.add_argument("--target-speed", type=positive("--target-speed"), required=True,
-                   help="target speed of the fitness [m/s]")
+    o.add_argument("--target-speed", type=positive("--target-speed"), default=None,
+                   help="target speed of the fitness [m/s]: required with a target-speed "
+                        "objective (thesis, gait), refused with a self-selected one "
+                        "(gait-self-selected: the walker chooses its own speed)")
     o.add_argument("--duration", type=positive("--duration"), default=10.0,
                    help="simulated seconds per trial (default 10)")
     o.add_argument("--params", default="default", help="starting set: name or TOML file")
@@ -134,7 +137,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from geyer_env import conditions as cn
     from geyer_env.controllers import params as pr
     from geyer_env.errors import ConfigError
-    from geyer_env.fitness import Task
+    from geyer_env.fitness import Task, target_speed_for
     from geyer_env.simulation import Simulation
     from geyer_env.summary import file_sha256, package_versions, summarize
 
@@ -145,8 +148,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if overrides:
         params = params.with_values(**overrides)
     conditions = cn.resolve(args.condition)
-    task = Task(target_speed=args.target_speed, duration=args.duration,
-                **gait_measure_kwargs(args))
+    measures = gait_measure_kwargs(args)
+    target = target_speed_for(measures["objective"], args.target_speed, default=1.3)
+    task = Task(target_speed=target, duration=args.duration, **measures)
     sim = Simulation(params, timestep=args.timestep, task=task, contact=args.contact,
                      conditions=conditions, seed=args.seed)
     dt = sim.dt
@@ -193,7 +197,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "fitness_weights": task.weights(),
         # the fitness' terms summed over the walk (fitness points; fitness = alive - the rest)
         "fitness_terms": res.terms,
-        "target_speed_m_s": args.target_speed,
+        # speed_mode, v_min_m_s and target_speed_m_s (None when self-selected)
+        **task.speed_record(),
+        # self-selected: what its cost per distance came from (energy, hip distance, ...)
+        **({"self_selected": res.self_selected} if task.self_selected else {}),
         "record_hz": 1.0 / (every * dt),
         "model_version": MODEL_VERSION,
         "model_sha256": file_sha256(paths.model_path()),

@@ -39,7 +39,9 @@ def _add_objective_args(p: argparse.ArgumentParser) -> None:
                         "the thesis' muscle-force effort), 'gait' (the predictive gait "
                         "objective: Wang 2012 cost of transport, knee and ankle limit moments, "
                         "GRF above 1.5 BW, head acceleration, cubed activation; sources in "
-                        "controllers/objectives/gait.toml) or an objective TOML file")
+                        "controllers/objectives/gait.toml), 'gait-self-selected' (the same with "
+                        "no target speed: cost per distance, a minimum speed v_min only; no "
+                        "--target-speed) or an objective TOML file")
     p.add_argument("--effort", choices=EFFORTS, default=None,
                    help="effort term of the fitness (default: the objective's; thesis: force): "
                         "the thesis' muscle-force sum, a metabolic model, Umberger 2003 / Wang "

@@ -14,6 +14,13 @@ fitness is then the reward collected so far, and the rule and time are recorded.
 * ``behind_best``: the cumulative fitness more than behind_best_margin below the best trial's at
   the same time (checked every simulated second, see Simulation.run).
 
+In the self-selected speed mode (geyer_env.fitness) no rule assumes a target speed:
+``hip_window`` is one-sided, the hip more than hip_window_m behind a point moving at v_min
+(``Cutoffs.vector(v_min, lower_only=True)``; no upper bound, the walker may go as fast as it
+likes); ``behind_best`` compares the return had the episode ended at that second, i.e. with the
+cost per distance of the walk so far (fitness.distance_effort) taken off, in both traces; the
+other rules do not depend on speed and are unchanged.
+
 The windows were chosen around the gait of Table I with wide margins (measured: trunk 0-16 deg,
 hip >= 0.93 m, foot -19 to -21 deg at heel strike and 58-66 deg at toe-off) and are stored with
 every study. All angles in degrees, lengths in m.
@@ -33,7 +40,7 @@ RULES = ("posture", "hip_window", "touchdown_angle", "liftoff_angle", "behind_be
 
 # parameter vector layout
 (K_ON, K_TRUNK_MIN, K_TRUNK_MAX, K_HIP_MIN, K_WINDOW, K_TD_MIN, K_TD_MAX, K_LO_MIN, K_LO_MAX,
- K_SPEED) = range(10)
+ K_SPEED, K_LOWER_ONLY) = range(11)
 # state vector layout (per leg where two)
 S_STARTED, S_X0, S_CONTACT, S_SWING_T0, S_LO_ANGLE, S_LO_PENDING = 0, 1, 2, 4, 6, 8
 N_STATE = 10
@@ -56,12 +63,15 @@ class Cutoffs:
     liftoff_max_deg: float = 85.0
     behind_best_margin: float = 5.0
 
-    def vector(self, target_speed: float) -> np.ndarray:
+    def vector(self, target_speed: float, lower_only: bool = False) -> np.ndarray:
+        """The rules as the kernel reads them; the hip window moves at ``target_speed``
+        [m/s], and with ``lower_only`` bounds the hip from behind only (the self-selected
+        mode, ``target_speed`` = v_min)."""
         r = math.radians
         return np.array([float(self.enabled), r(self.trunk_min_deg), r(self.trunk_max_deg),
                          self.min_hip_height_m, self.hip_window_m, r(self.touchdown_min_deg),
                          r(self.touchdown_max_deg), r(self.liftoff_min_deg),
-                         r(self.liftoff_max_deg), target_speed])
+                         r(self.liftoff_max_deg), target_speed, float(lower_only)])
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -94,7 +104,10 @@ def check(obs: np.ndarray, qpos: np.ndarray, hip_x: float, hip_z: float, contact
     theta = obs[ob.THETA]
     if theta < kp[K_TRUNK_MIN] or theta > kp[K_TRUNK_MAX] or hip_z < kp[K_HIP_MIN]:
         return 1
-    if abs(hip_x - (state[S_X0] + kp[K_SPEED] * t)) > kp[K_WINDOW]:
+    if kp[K_LOWER_ONLY] != 0.0:
+        if hip_x < state[S_X0] + kp[K_SPEED] * t - kp[K_WINDOW]:
+            return 2
+    elif abs(hip_x - (state[S_X0] + kp[K_SPEED] * t)) > kp[K_WINDOW]:
         return 2
     for leg in range(2):
         foot = theta + qpos[qadr[3 * leg]] + qpos[qadr[3 * leg + 1]] + qpos[qadr[3 * leg + 2]]

@@ -25,11 +25,15 @@ Observation
     length and velocity after the 62).
 Reward
     :func:`geyer_env.fitness.step_reward`; the episode return is the gait fitness (100 is the
-    unreachable best). ``objective`` names its weights (``"thesis"``, the default, or
-    ``"gait"``, the predictive gait objective; geyer_env.fitness); a weight given explicitly
-    overrides the objective's. ``info`` carries the step's terms by name (``reward_alive``,
-    ``penalty_speed``, ``penalty_effort``, ``penalty_gait``), the episode's sums of every term
-    so far (``fitness_terms``) and the gait state.
+    unreachable best). ``objective`` names its weights (``"thesis"``, the default,
+    ``"gait"``, the predictive gait objective, or ``"gait-self-selected"``, the same with no
+    target speed; geyer_env.fitness); a weight given explicitly overrides the objective's. In
+    the self-selected speed mode ``target_speed`` is not used (the speed term penalises a walk
+    below ``v_min`` only) and the effort is a cost per distance paid once, in the reward of the
+    episode's last step (terminated or truncated): the env's summed rewards then equal
+    :class:`~geyer_env.simulation.Simulation`'s return. ``info`` carries the step's terms by
+    name (``reward_alive``, ``penalty_speed``, ``penalty_effort``, ``penalty_gait``), the
+    episode's sums of every term so far (``fitness_terms``) and the gait state.
 Termination
     A fall: hip below 0.6 m, trunk pitch beyond 1 rad, a contact point deeper than 0.1 m, or a
     non-finite state; ``info["fall_reason"]`` names it. Truncation after
@@ -55,7 +59,7 @@ from geyer_env.controllers import params as pr
 from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import Task, terms_record
+from geyer_env.fitness import Task, end_episode, terms_record
 from geyer_env.model import diverged, load_biped
 from geyer_env.pipeline import no_stage_timers
 from geyer_env.simulation import Simulation
@@ -84,7 +88,8 @@ class WalkerEnv(gym.Env):
                  w_head: float | None = None, head_height: float | None = None,
                  frame_skip: int = 1, action_mode: str = "muscles", objective: str = "thesis",
                  w_ankle_limit: float | None = None,
-                 w_activation: float | None = None) -> None:
+                 w_activation: float | None = None, speed_mode: str | None = None,
+                 v_min: float | None = None) -> None:
         if not (0.0 < target_speed <= 5.0):
             raise ConfigError(f"target_speed = {target_speed} m/s is outside (0, 5]")
         if not (0.0 < max_episode_seconds <= 3600.0):
@@ -104,7 +109,8 @@ class WalkerEnv(gym.Env):
                          w_speed=w_speed, w_effort=w_effort, effort=effort, w_limit=w_limit,
                          w_grf=w_grf, grf_max=grf_max, w_head=w_head,
                          head_height=head_height, objective=objective,
-                         w_ankle_limit=w_ankle_limit, w_activation=w_activation)
+                         w_ankle_limit=w_ankle_limit, w_activation=w_activation,
+                         speed_mode=speed_mode, v_min=v_min)
         self.sim = Simulation(params, timestep=timestep, task=self.task, contact=contact,
                               cutoffs=cutoffs, conditions=conditions, seed=seed)
         self.render_mode = render_mode
@@ -252,6 +258,10 @@ class WalkerEnv(gym.Env):
             truncated = (not terminated) and self._steps >= self.max_steps
             if terminated or truncated:
                 break
+        if (terminated or truncated) and self.task.self_selected:
+            eff = end_episode(self._task_vec, s.terms, s.dt)  # once: the cost per distance
+            reward = reward - eff
+            terms[2] += eff
         return s.obs.copy(), reward, terminated, truncated, self._info(tuple(terms))
 
     def _info(self, reward_terms: tuple[float, ...]) -> dict[str, Any]:

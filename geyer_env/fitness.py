@@ -30,10 +30,29 @@ The gait measures, after SCONE's gait optimisations and the criteria of Veerkamp
   beside the effort, so that a metabolic cost and the activity can be scored together.
 
 An *objective* is a named set of these weights (``controllers/objectives/<name>.toml``, with the
-source of each weight): ``thesis`` (the default; the thesis' fitness) and ``gait`` (the
-predictive gait objective). A :class:`Task` takes its weights from its objective unless a field
-is given explicitly. The episode's sum of each term is kept apart (``TERMS``) for the study and
-summary.json.
+source of each weight): ``thesis`` (the default; the thesis' fitness), ``gait`` (the
+predictive gait objective) and ``gait-self-selected`` (the same weights with no target speed).
+A :class:`Task` takes its weights from its objective unless a field is given explicitly. The
+episode's sum of each term is kept apart (``TERMS``) for the study and summary.json.
+
+Speed modes (``speed_mode``; the bracket above is ``"target"``, the default). In
+``"self_selected"`` no target speed enters the fitness, and the walker chooses its own speed:
+
+* the speed term penalises only a walk slower than ``v_min``: ``min(((v - v_min) / v_min)^2, 1)``
+  when v < v_min, else 0, per step as above; v_min only excludes standing still;
+* the effort is a cost per distance travelled, applied once when the episode ends (a fall, a
+  cut-off or the time limit): ``100 * (t_alive / T) * w_effort * E / (m g d)``, E = sum E_dot dt
+  the metabolic energy of the episode [J] (basal included), d = sum v dt the distance the hip
+  travelled forward [m] (the integral of the speed term's velocity), floored at
+  ``v_min * t_alive`` so that it cannot vanish or turn negative. Walking the whole episode
+  (t_alive = T) this is ``100 w_effort`` times the cost of transport (SCONE's
+  ``use_cost_of_transport``). Only a metabolic effort (``umberger``, ``wang``) has a cost per
+  distance: a force or activation effort in this mode is refused (ConfigError);
+* every other term (limits, GRF, head, activation, alive) is unchanged, per unit time.
+
+The kernel accumulates E / (m g), d and the steps alive in the episode's term array (slots
+``ACC_*`` after the ``TERMS``); :func:`end_episode` adds the terminal effort once, where the
+episode ends (Simulation.run, the env's last step), so both give the same return.
 """
 
 from __future__ import annotations
@@ -49,7 +68,7 @@ from geyer_env.compiled import step_jit
 # Layout of the task vector handed to the kernel.
 (T_TARGET_SPEED, T_DURATION, T_W_SPEED, T_W_EFFORT, T_EFFORT_KIND, T_POWER_NORM, T_BODY_MASS,
  T_W_LIMIT, T_W_GRF, T_GRF_MAX, T_BODY_WEIGHT, T_W_HEAD, T_HEAD_HEIGHT, T_W_ANKLE_LIMIT,
- T_W_ACTIVATION) = range(15)
+ T_W_ACTIVATION, T_SPEED_MODE, T_V_MIN) = range(17)
 #: Effort terms: the thesis' muscle-force proxy, a metabolic model (geyer_env.metabolics), or
 #: the mean squared / cubed activation.
 EFFORTS = ("force", "umberger", "wang", "activation2", "activation3")
@@ -66,23 +85,39 @@ GAIT_MEASURE_FIELDS = (("w_limit", "w_limit", "--limit-penalty"),
 #: The fitness' terms whose episode sums are kept apart (fitness points, alive positive, the
 #: penalties positive too: fitness = alive - the others).
 TERMS = ("alive", "speed", "effort", "limit_knee", "limit_ankle", "grf", "head", "activation")
+#: Slots after the TERMS in the episode's term array, used in the self-selected speed mode only:
+#: sum of E_dot / (m g) dt [m], sum of v dt [m], steps alive, the return before the last step
+#: (Simulation.run, so that its return equals the env's summed rewards exactly), terminal applied.
+ACC_ENERGY, ACC_DISTANCE, ACC_STEPS, ACC_PREV_TOTAL, ACC_ENDED = range(len(TERMS), len(TERMS) + 5)
+#: Length of the episode's term array (Simulation.terms).
+N_ACC = len(TERMS) + 5
+#: Speed modes of the fitness (module docstring): the thesis' target speed, or none.
+SPEED_MODES = ("target", "self_selected")
+#: The default minimum speed of the self-selected mode [m/s] (not used in target mode).
+V_MIN = 0.5
 #: The head point's default height above the hip along the HAT [m]: a 1.80 m walker's head
 #: centre at about 1.65 m over a hip at 1.00 m (GH10's HAT is 0.80 m long).
 HEAD_HEIGHT = 0.65
 #: The named objectives shipped in controllers/objectives.
-OBJECTIVES = ("thesis", "gait")
+OBJECTIVES = ("thesis", "gait", "gait-self-selected")
 #: The Task fields an objective file sets, with their allowed ranges (None: a name).
 WEIGHT_RANGES = {"w_speed": (0.0, 100.0), "effort": None, "w_effort": (0.0, 100.0),
                  "w_limit": (0.0, 100.0), "w_ankle_limit": (0.0, 100.0),
                  "w_grf": (0.0, 100.0), "grf_max": (0.5, 10.0), "w_head": (0.0, 100.0),
-                 "head_height": (0.0, 0.8), "w_activation": (0.0, 100.0)}
+                 "head_height": (0.0, 0.8), "w_activation": (0.0, 100.0),
+                 "speed_mode": None, "v_min": (0.1, 2.0)}
+#: The fields an objective file may leave out, with their defaults (every other one it sets).
+OPTIONAL_FIELDS = {"speed_mode": "target", "v_min": V_MIN}
+#: The efforts that have a cost per distance (the self-selected mode's effort).
+METABOLIC_EFFORTS = ("umberger", "wang")
 
 
 def load_objective(name: str) -> tuple[dict, dict]:
     """(weights, sources) of the objective ``name``: a shipped name or a TOML file path.
 
-    The file has an ``[objective]`` table with every field of ``WEIGHT_RANGES`` and an optional
-    ``[sources]`` table of strings; anything else is refused with a one-line ConfigError."""
+    The file has an ``[objective]`` table with every field of ``WEIGHT_RANGES`` (those of
+    ``OPTIONAL_FIELDS`` may be left out: their defaults) and an optional ``[sources]`` table of
+    strings; anything else is refused with a one-line ConfigError."""
     weights, sources = _load_objective(str(name))
     return dict(weights), dict(sources)
 
@@ -105,17 +140,25 @@ def _load_objective(name: str) -> tuple[dict, dict]:
     if extra:
         raise ConfigError(f"{path}: unknown objective field(s) {', '.join(sorted(extra))}; "
                           f"allowed: {', '.join(WEIGHT_RANGES)}")
-    missing = [k for k in WEIGHT_RANGES if k not in table]
+    missing = [k for k in WEIGHT_RANGES if k not in table and k not in OPTIONAL_FIELDS]
     if missing:
         raise ConfigError(f"{path}: [objective] lacks {', '.join(missing)}")
     weights = {}
-    for key, value in table.items():
+    for key in WEIGHT_RANGES:
+        value = table.get(key, OPTIONAL_FIELDS.get(key))
         if WEIGHT_RANGES[key] is None:
             weights[key] = value
         elif isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{path}: objective.{key} = {value!r} is not a number")
         else:
             weights[key] = float(value)
+    if weights["speed_mode"] not in SPEED_MODES:
+        raise ConfigError(f"{path}: objective.speed_mode = {weights['speed_mode']!r} is not one "
+                          f"of: {', '.join(SPEED_MODES)}")
+    lo, hi = WEIGHT_RANGES["v_min"]
+    if not (math.isfinite(weights["v_min"]) and lo <= weights["v_min"] <= hi):
+        raise ConfigError(f"{path}: objective.v_min = {weights['v_min']:g} m/s is outside its "
+                          f"allowed range [{lo:g}, {hi:g}] m/s")
     sources = data.get("sources", {})
     if not isinstance(sources, dict) or not all(isinstance(v, str) for v in sources.values()):
         raise ConfigError(f"{path}: [sources] must map field names to strings")
@@ -135,6 +178,10 @@ class Task:
     weight of the vertical GRF above ``grf_max`` [body weights]; ``w_head``: weight of the head
     acceleration [g] at ``head_height`` [m] above the hip; ``w_activation``: weight of the mean
     cubed activation (module docstring); a weight of 0 switches a measure off.
+    ``speed_mode``: "target" (the thesis' speed term and the effort at ``target_speed``) or
+    "self_selected" (no target speed: ``target_speed`` is not used, the speed term penalises a
+    walk below ``v_min`` [m/s] only, and the effort, which must be metabolic, is a cost per
+    distance; module docstring).
     """
 
     target_speed: float = 1.3   # m/s
@@ -150,6 +197,8 @@ class Task:
     objective: str = "thesis"
     w_ankle_limit: float | None = None
     w_activation: float | None = None
+    speed_mode: str | None = None
+    v_min: float | None = None          # m/s, the self-selected mode's minimum speed
 
     def __post_init__(self) -> None:
         from geyer_env.errors import ConfigError
@@ -160,6 +209,13 @@ class Task:
                 object.__setattr__(self, f.name, weights[f.name])
         if self.effort not in EFFORTS:
             raise ConfigError(f"effort = {self.effort!r} is not one of: {', '.join(EFFORTS)}")
+        if self.speed_mode not in SPEED_MODES:
+            raise ConfigError(f"speed_mode = {self.speed_mode!r} is not one of: "
+                              f"{', '.join(SPEED_MODES)}")
+        if self.self_selected and self.effort not in METABOLIC_EFFORTS:
+            raise ConfigError(f"effort = {self.effort!r} has no cost per distance: speed_mode = "
+                              "'self_selected' takes a metabolic effort, one of: "
+                              f"{', '.join(METABOLIC_EFFORTS)}")
         for name, rng in WEIGHT_RANGES.items():
             if rng is None:
                 continue
@@ -167,6 +223,19 @@ class Task:
             lo, hi = rng
             if not (np.isfinite(v) and lo <= v <= hi):
                 raise ConfigError(f"{name} = {v} is outside its allowed range [{lo:g}, {hi:g}]")
+
+    @property
+    def self_selected(self) -> bool:
+        """No target speed: the walker chooses its own (speed_mode "self_selected")."""
+        return self.speed_mode == "self_selected"
+
+    def speed_record(self) -> dict:
+        """The speed mode as summary.json and a study store it: ``speed_mode``, ``v_min_m_s``
+        (None in target mode, where no minimum speed acts) and ``target_speed_m_s`` (None in
+        the self-selected mode: no target speed)."""
+        ss = self.self_selected
+        return {"speed_mode": self.speed_mode, "v_min_m_s": self.v_min if ss else None,
+                "target_speed_m_s": None if ss else self.target_speed}
 
     def weights(self) -> dict:
         """Every weight of the fitness (the objective's fields, resolved)."""
@@ -182,16 +251,95 @@ class Task:
         return {key: getattr(self, field) for key, field, _ in GAIT_MEASURE_FIELDS}
 
     def vector(self, body_mass: float = 80.0, g: float = 9.81) -> np.ndarray:
+        """The task as the kernel reads it (``T_*``). The metabolic effort is divided by
+        ``T_POWER_NORM``: m g v_target (a cost of transport per step) in target mode, m g in
+        the self-selected mode (E_dot / (m g) [m/s], summed to E / (m g) for the cost per
+        distance)."""
+        ss = self.self_selected
         return np.array([self.target_speed, self.duration, self.w_speed, self.w_effort,
                          float(EFFORTS.index(self.effort)),
-                         body_mass * g * self.target_speed, body_mass,
+                         body_mass * g if ss else body_mass * g * self.target_speed, body_mass,
                          self.w_limit, self.w_grf, self.grf_max, body_mass * g,
-                         self.w_head, self.head_height, self.w_ankle_limit, self.w_activation])
+                         self.w_head, self.head_height, self.w_ankle_limit, self.w_activation,
+                         float(SPEED_MODES.index(self.speed_mode)), self.v_min])
+
+
+def target_speed_for(objective: str, target_speed: float | None, flag: str = "--target-speed",
+                     default: float | None = None) -> float:
+    """The Task's target speed for a command's ``flag`` (None: not given) under ``objective``.
+
+    A target-speed objective takes the flag's value (or ``default``; with none, the flag is
+    required); a self-selected one refuses the flag, which could not influence its fitness,
+    and returns Task's default (unused). One-line ConfigError otherwise."""
+    from geyer_env.errors import ConfigError
+
+    weights, _ = load_objective(objective)
+    if weights["speed_mode"] == "self_selected":
+        if target_speed is not None:
+            raise ConfigError(f"{flag} {target_speed:g} m/s contradicts --objective {objective} "
+                              "(speed_mode = 'self_selected': no target speed, the walker "
+                              f"chooses its own above v_min = {weights['v_min']:g} m/s); leave "
+                              f"{flag} out")
+        return Task.target_speed
+    if target_speed is None:
+        if default is None:
+            raise ConfigError(f"{flag} is required with --objective {objective} (speed_mode = "
+                              "'target')")
+        return default
+    return target_speed
 
 
 def terms_record(sums: np.ndarray) -> dict:
     """The episode's fitness terms (``TERMS``, fitness points) as a JSON-ready dict."""
     return {name: float(sums[i]) for i, name in enumerate(TERMS)}
+
+
+def self_selected_record(sums: np.ndarray, task: Task, dt: float, body_mass: float,
+                         g: float) -> dict:
+    """What the self-selected mode's effort was computed from (``sums``: the episode's term
+    array, N_ACC long): metabolic energy [J], hip distance sum v dt [m], time alive [s], the
+    cost of transport E / (m g max(d, v_min t)) [-] and the mean speed d / t [m/s]; {} in
+    target mode."""
+    if not task.self_selected:
+        return {}
+    t = float(sums[ACC_STEPS]) * dt
+    d = float(sums[ACC_DISTANCE])
+    floor = task.v_min * t
+    return {"metabolic_energy_J": float(sums[ACC_ENERGY]) * body_mass * g,
+            "hip_distance_m": d, "time_alive_s": t,
+            "cost_of_transport": float(sums[ACC_ENERGY]) / max(d, floor) if t > 0 else 0.0,
+            "mean_speed_m_s": d / t if t > 0 else 0.0,
+            "distance_floored": bool(d < floor)}
+
+
+@step_jit
+def distance_effort(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
+    """The self-selected mode's effort term [fitness points] of the episode so far (0 in target
+    mode): 100 (t_alive / T) w_effort E / (m g max(d, v_min t_alive)), from the accumulators of
+    ``sums`` (the episode's term array, ``ACC_*``)."""
+    if task[T_SPEED_MODE] == 0.0:
+        return 0.0
+    t_alive = sums[ACC_STEPS] * dt
+    if t_alive <= 0.0:
+        return 0.0
+    d = sums[ACC_DISTANCE]
+    floor = task[T_V_MIN] * t_alive
+    if d < floor:
+        d = floor
+    return 100.0 * t_alive / task[T_DURATION] * task[T_W_EFFORT] * sums[ACC_ENERGY] / d
+
+
+@step_jit
+def end_episode(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
+    """Apply the self-selected mode's terminal effort once (``sums[ACC_ENDED]`` marks it):
+    adds :func:`distance_effort` to the effort term and returns it (the points to take off the
+    return); 0 in target mode or when already applied."""
+    if task[T_SPEED_MODE] == 0.0 or sums[ACC_ENDED] != 0.0:
+        return 0.0
+    eff = distance_effort(task, sums, dt)
+    sums[2] += eff
+    sums[ACC_ENDED] = 1.0
+    return eff
 
 
 @step_jit
@@ -243,15 +391,32 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
                 alpha: float = 0.0, terms: np.ndarray = None) -> tuple:
     """Reward of one step and its terms (alive, speed penalty, effort penalty, gait-measure
     penalty); ``lam``, ``gam``, ``lam_a`` from :func:`gait_measures`, ``eta`` = |a_head| / g,
-    ``alpha`` the mean cubed activation. ``terms`` (len(TERMS)), when given, accumulates each
-    term of the step (fitness points)."""
+    ``alpha`` the mean cubed activation. ``terms`` (N_ACC long), when given, accumulates each
+    term of the step (fitness points).
+
+    In the self-selected speed mode the speed penalty is the shortfall below v_min only and the
+    step pays no effort: ``effort`` (E_dot / (m g)) and ``v_forward`` are summed, times dt, into
+    ``terms``' accumulators for :func:`end_episode` (nothing is summed without ``terms``)."""
     scale = 100.0 * dt / task[T_DURATION]
-    err = (v_forward - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
-    pen = err * err
-    if pen > 1.0:
-        pen = 1.0
+    if task[T_SPEED_MODE] == 0.0:
+        err = (v_forward - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
+        pen = err * err
+        if pen > 1.0:
+            pen = 1.0
+        eff = scale * task[T_W_EFFORT] * effort
+    else:
+        pen = 0.0
+        if v_forward < task[T_V_MIN]:
+            err = (v_forward - task[T_V_MIN]) / task[T_V_MIN]
+            pen = err * err
+            if pen > 1.0:
+                pen = 1.0
+        eff = 0.0
+        if terms is not None:
+            terms[ACC_ENERGY] += effort * dt
+            terms[ACC_DISTANCE] += v_forward * dt
+            terms[ACC_STEPS] += 1.0
     speed = scale * task[T_W_SPEED] * pen
-    eff = scale * task[T_W_EFFORT] * effort
     gait = scale * (task[T_W_LIMIT] * lam + task[T_W_GRF] * gam + task[T_W_HEAD] * eta
                     + task[T_W_ANKLE_LIMIT] * lam_a + task[T_W_ACTIVATION] * alpha)
     if terms is not None:

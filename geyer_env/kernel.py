@@ -34,12 +34,14 @@ from geyer_env.controllers.reflex import (
     reflex_step,
 )
 from geyer_env.fitness import (
+    ACC_PREV_TOTAL,
     ACTIVATION_POWER,
     T_BODY_MASS,
     T_BODY_WEIGHT,
     T_EFFORT_KIND,
     T_HEAD_HEIGHT,
     T_POWER_NORM,
+    T_SPEED_MODE,
     T_W_ACTIVATION,
     T_W_ANKLE_LIMIT,
     T_W_GRF,
@@ -593,7 +595,10 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
     non-empty. ``total`` is the return so far (summed on step by step, in
     the same order as the Gymnasium env does). ``scratch`` is :func:`new_scratch`'s
     (no_stim, lm, cwork, stim_buf); ``terms`` the episode sums of the fitness' terms
-    (fitness.TERMS), added to step by step. Returns (steps done, stop code, return).
+    (fitness.TERMS and, in the self-selected speed mode, its accumulators, fitness.N_ACC long),
+    added to step by step; that mode also keeps the return before each step's reward in
+    ``terms[ACC_PREV_TOTAL]`` (for the terminal effort, fitness.end_episode). Returns (steps
+    done, stop code, return).
     """
     no_stim, lm, cwork, stim_buf = scratch
     for s in range(n_steps):
@@ -614,6 +619,8 @@ def run_steps(step1, step2, m_ptr, d_ptr, n_steps, k0, dt, qpos, qvel, qacc, sen
             dsteps, buf, gait, joint_inertia, limits, limit_cap, qfrc, idx, task, met, cmus,
             cdev, cst, hbuf, xfrc, recorded, False, terms, stim_buf)
         apply_contact(cp, cstate, cwork, site_xpos, xipos, xfrc, idx)
+        if task[T_SPEED_MODE] != 0.0:
+            terms[ACC_PREV_TOTAL] = total
         total += aux[A_REWARD]
         if grf_full.shape[0] > 0:
             grf_full[s, 0] = obs[ob.LOAD]

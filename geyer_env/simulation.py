@@ -24,7 +24,15 @@ from geyer_env.contact import GEYER_MAX_DT, contact_vector
 from geyer_env.controllers import params as pr
 from geyer_env.controllers import reflex
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import TERMS, Task, terms_record
+from geyer_env.fitness import (
+    ACC_PREV_TOTAL,
+    N_ACC,
+    Task,
+    distance_effort,
+    end_episode,
+    self_selected_record,
+    terms_record,
+)
 from geyer_env.joint_limits import LIMITS
 from geyer_env.metabolics import muscle_table
 from geyer_env.model import I_QPOS, Biped, diverged, initial_state, load_biped
@@ -59,6 +67,9 @@ class Result:
     #: episode sums of the fitness' terms, fitness points (fitness.TERMS: alive, then the
     #: penalties; the return is alive minus the penalties up to rounding)
     terms: dict = field(default_factory=dict)
+    #: the self-selected speed mode's effort basis (fitness.self_selected_record: metabolic
+    #: energy, hip distance, cost of transport, mean speed); {} in target mode
+    self_selected: dict = field(default_factory=dict)
 
     @property
     def cut_off(self) -> bool:
@@ -124,7 +135,9 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
         self.task = task or Task()
         self.cutoffs = cutoffs
-        self.kp = cutoffs.vector(self.task.target_speed)
+        # the hip window: at the target speed, or (self-selected) behind v_min only
+        self.kp = (cutoffs.vector(self.task.v_min, lower_only=True) if self.task.self_selected
+                   else cutoffs.vector(self.task.target_speed))
         self.term = (kn.DEFAULT_TERMINATION if termination is None else termination).copy()
         muscle_set = self.params.options["muscle_set"]
         self.n_muscles = self.params.n_muscles
@@ -181,7 +194,7 @@ class Simulation:
             self.aux[kn.A_X_STIM:kn.A_X_STIM + 4] = 0.01
             self.aux[kn.A_X_SPAS:kn.A_X_SPAS + 4] = 1.0
         self.moment = np.zeros((2, self.n_muscles // 2, 3))
-        self.terms = np.zeros(len(TERMS))  # episode sums of the fitness' terms
+        self.terms = np.zeros(N_ACC)  # episode sums of the fitness' terms (+ accumulators)
         self.k = 0
 
     def run(self, duration: float, record: bool = False, record_every: int = 1,
@@ -194,6 +207,11 @@ class Simulation:
         whole second; with cut-offs on, the run stops once its return falls more than
         ``cutoffs.behind_best_margin`` below it (thesis 3.2.2). ``log_applied``: keep the
         forces handed to MuJoCo each step (``Result.applied``).
+
+        In the self-selected speed mode the cost per distance is taken off once at the end
+        (fitness.end_episode), the return then ``S_{N-1} + (r_N - effort)`` as the env's summed
+        rewards; ``Result.return_trace`` holds the return had the episode ended at each second
+        (the cost per distance so far taken off).
         """
         if not np.isfinite(duration) or duration <= 0:
             raise ConfigError(f"duration = {duration} s must be a positive number of seconds")
@@ -220,6 +238,9 @@ class Simulation:
         code = 0
         done = 0
         limit_cap = bool(self.params.options["joint_limit_damping_cap"])
+        ss = self.task.self_selected
+        tv = self.task_vector()
+        traced_at = -1  # the step count at the trace's last entry
         with no_stage_timers():  # geyer_env.pipeline: no clock reads per stage
             while done < n_total and code == 0:
                 n = min(chunk, n_total - done)
@@ -232,7 +253,7 @@ class Simulation:
                     d.subtree_com, m.body_mass, d.qfrc_applied, b.index,
                     self.mus, self.geometry, self.l_mtu_ref, self.mstate, b.body_weight,
                     b.body_weight / b.hat_weight, self.rp, self.ro, self.dsteps, self.buf,
-                    self.gait, b.joint_inertia, self.limits, limit_cap, self.task_vector(),
+                    self.gait, b.joint_inertia, self.limits, limit_cap, tv,
                     self.term, self.obs, self.aux, self.moment, rec_view, record_every, grf_view,
                     self.cp, self.cstate, d.xfrc_applied, self.kp, self.kstate, total, self.met,
                     self.kcond.cmus, self.kcond.cdev, self.cst, self.hbuf, frc_view,
@@ -242,13 +263,20 @@ class Simulation:
                 if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
                     code = kn.FALL_REASONS.index("non_finite_state")
                 if code == 0 and done % per_second == 0:
-                    trace.append(total)
+                    now = total - distance_effort(tv, self.terms, self.dt) if ss else total
+                    trace.append(now)
+                    traced_at = done
                     sec = len(trace) - 1
                     if (best_trace is not None and self.cutoffs.enabled and sec < len(best_trace)
-                            and total < best_trace[sec] - self.cutoffs.behind_best_margin):
+                            and now < best_trace[sec] - self.cutoffs.behind_best_margin):
                         code = kn.FALL_REASONS.index("cutoff_behind_best")
                 if progress is not None:
                     progress(done * self.dt)
+        if ss and done > 0:  # the cost per distance, once, where the episode ends
+            eff = end_episode(tv, self.terms, self.dt)
+            total = float(self.terms[ACC_PREV_TOTAL] + (self.aux[kn.A_REWARD] - eff))
+            if traced_at == done:
+                trace[-1] = total
         self.k = done
         if record:
             rec = rec[: (done + record_every - 1) // record_every]
@@ -258,7 +286,9 @@ class Simulation:
                       fall_reason=kn.FALL_REASONS[code], episode_return=total, records=rec,
                       columns=self.columns, load_full=load_full, record_every=record_every,
                       return_trace=trace, applied=applied,
-                      terms=terms_record(self.terms))
+                      terms=terms_record(self.terms),
+                      self_selected=self_selected_record(self.terms, self.task, self.dt,
+                                                         self.biped.body_mass, self.g))
 
 
 def available_memory_bytes() -> float:

@@ -128,8 +128,10 @@ def plot_fitness(study: optuna.Study, path: Path) -> None:
     ax.set_xlabel("trial")
     ax.set_ylabel("fitness (episode return, 100 = unreachable best)")
     a = study.user_attrs
-    ax.set_title(f"study {study.study_name}: target {a.get('target_speed_m_s')} m/s, "
-                 f"{a.get('duration_s')} s per trial")
+    speed = (f"self-selected speed (v_min {a.get('v_min_m_s')} m/s)"
+             if a.get("speed_mode") == "self_selected"
+             else f"target {a.get('target_speed_m_s')} m/s")
+    ax.set_title(f"study {study.study_name}: {speed}, {a.get('duration_s')} s per trial")
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()

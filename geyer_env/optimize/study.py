@@ -46,7 +46,7 @@ from geyer_env import conditions as cn
 from geyer_env import cutoffs as co
 from geyer_env.controllers import params as pr
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import GAIT_MEASURE_FIELDS, Task
+from geyer_env.fitness import GAIT_MEASURE_FIELDS, Task, target_speed_for
 from geyer_env.optimize import samplers as sm
 from geyer_env.optimize import space as spc
 
@@ -65,7 +65,7 @@ class Config:
     study: str
     sampler: str
     trials: int
-    target_speed: float
+    target_speed: float | None  # None: not given (required unless the objective self-selects)
     duration: float = 10.0
     storage: str | None = None
     workers: int = 1
@@ -426,6 +426,9 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
         trial.set_user_attr("return_trace", [round(x, 9) for x in res.return_trace])
         # the fitness' terms (fitness.TERMS), fitness points summed over the episode
         trial.set_user_attr("terms", {k: round(v, 9) for k, v in res.terms.items()})
+        if res.self_selected:  # what the cost per distance came from (fitness.TERMS' effort)
+            trial.set_user_attr("self_selected", {k: round(v, 9) if isinstance(v, float) else v
+                                                  for k, v in res.self_selected.items()})
         return float(res.episode_return)
 
     return objective
@@ -509,11 +512,14 @@ def _cutoffs(cfg: Config) -> co.Cutoffs:
 
 
 def _task(cfg: Config) -> Task:
-    if not (0.0 < cfg.target_speed <= 5.0):
+    """The study's Task; ``--target-speed`` is required by a target-speed objective and
+    refused by a self-selected one (fitness.target_speed_for)."""
+    if cfg.target_speed is not None and not (0.0 < cfg.target_speed <= 5.0):
         raise ConfigError(f"--target-speed {cfg.target_speed:g} m/s is outside (0, 5]")
+    target = target_speed_for(cfg.objective, cfg.target_speed)
     if not (0.0 < cfg.duration <= 3600.0):
         raise ConfigError(f"--duration {cfg.duration:g} s is outside (0, 3600]")
-    return Task(target_speed=cfg.target_speed, duration=cfg.duration, effort=cfg.effort,
+    return Task(target_speed=target, duration=cfg.duration, effort=cfg.effort,
                 w_limit=cfg.w_limit, w_grf=cfg.w_grf, grf_max=cfg.grf_max, w_head=cfg.w_head,
                 head_height=cfg.head_height, objective=cfg.objective,
                 w_ankle_limit=cfg.w_ankle_limit, w_activation=cfg.w_activation)
@@ -573,8 +579,19 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         was = "on" if a.get("cutoffs", {}).get("enabled") else "off"
         raise ConfigError(f"study '{study.study_name}' was run with early cut-offs {was}; "
                           "resume it with the same setting (--no-cutoffs turns them off)")
-    for key, now, flag in (("target_speed_m_s", task.target_speed, "--target-speed"),
-                           ("duration_s", task.duration, "--duration")):
+    mode = a.get("speed_mode", "target")  # a study from before the speed modes had a target
+    if mode != task.speed_mode:
+        raise ConfigError(f"study '{study.study_name}' was created with speed_mode {mode!r}; "
+                          f"got {task.speed_mode!r} (--objective {task.objective}; its trial "
+                          "values would not be comparable)")
+    if task.self_selected and float(a.get("v_min_m_s", task.v_min)) != float(task.v_min):
+        raise ConfigError(f"study '{study.study_name}' was created with v_min "
+                          f"{float(a['v_min_m_s']):g} m/s; got {task.v_min:g} (its trial values "
+                          "would not be comparable)")
+    checked = [("duration_s", task.duration, "--duration")]
+    if not task.self_selected:  # a self-selected study has no target speed
+        checked.insert(0, ("target_speed_m_s", task.target_speed, "--target-speed"))
+    for key, now, flag in checked:
         if key in a and float(a[key]) != float(now):
             raise ConfigError(f"study '{study.study_name}' was created with {flag} {a[key]:g}; "
                               f"got {now:g} (its trial values would not be comparable)")
@@ -613,7 +630,8 @@ def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexP
 
     study = optuna.create_study(study_name=study_name, storage=storage, direction="maximize")
     attrs = {
-        "target_speed_m_s": task.target_speed, "duration_s": task.duration,
+        # speed_mode, v_min_m_s, target_speed_m_s (None when self-selected)
+        **task.speed_record(), "duration_s": task.duration,
         "objective": task.objective,
         "w_speed": task.w_speed, "w_effort": task.w_effort, "effort": task.effort,
         **task.gait_measure_record(),
@@ -857,7 +875,7 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               if budget is not None else "")
     header = (f"Best trial of study '{study.study_name}'{within} (geyer-gait optimize): trial "
               f"{best.number}, fitness {best.value:.6f}\n"
-              f"target speed {a.get('target_speed_m_s')} m/s, duration {a.get('duration_s')} s,"
+              f"{_speed_text(a)}, duration {a.get('duration_s')} s,"
               f" starting set '{a.get('params')}', sampler {best.user_attrs.get('sampler', '?')}"
               f", model {a.get('model_version')}\n"
               f"fitness: objective {a.get('objective', 'thesis')}, effort "
@@ -871,6 +889,13 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
     path.write_text(params.to_toml(header))
     pr.load(path)  # it must read back
     return path
+
+
+def _speed_text(attrs: dict[str, Any]) -> str:
+    """The study's speed as its export header and report title name it."""
+    if attrs.get("speed_mode") == "self_selected":
+        return f"self-selected speed (v_min {attrs.get('v_min_m_s')} m/s)"
+    return f"target speed {attrs.get('target_speed_m_s')} m/s"
 
 
 def best_conditions(study: optuna.Study) -> tuple[cn.ConditionSet, FrozenTrial | None]:
