@@ -13,12 +13,12 @@ gaits here; nothing of them enters an objective.
 
     python experiments/human_gait.py [--sets young-1.3-thesis default FILE.toml ...]
         [--studies young-pad-seed1 ...] [--storage-dir runs/studies] [--walk 60]
-        [--out experiments]
+        [--out experiments] [--name human_gait]
 
-Writes ``human_gait.json`` (per set: the measures, the targets met; per study: the convergence
-curve, trials, wall time, best trial's terms; the settings and package versions),
-``human_gait_curves.png`` (hip, knee, ankle, vertical GRF against the human band) and, with
-studies, ``human_gait_convergence.png`` (best fitness against trials).
+Writes ``NAME.json`` (default ``human_gait``; per set: the measures, the targets met, the walk's
+gait-objective fitness; per study: the convergence curve, trials, wall time, best trial's terms;
+the settings and package versions), ``NAME_curves.png`` (hip, knee, ankle, vertical GRF against
+the human band) and, with studies, ``NAME_convergence.png`` (best fitness against trials).
 """
 
 from __future__ import annotations
@@ -213,6 +213,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--storage-dir", default="runs/studies")
     p.add_argument("--walk", type=float, default=60.0)
     p.add_argument("--out", default=str(REPO / "experiments"))
+    p.add_argument("--name", default="human_gait",
+                   help="stem of the files written: NAME.json, NAME_curves.png, "
+                        "NAME_convergence.png")
     a = p.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -229,14 +232,14 @@ def main(argv: list[str] | None = None) -> int:
     for s in studies:
         print(f"{s['study']}: {s['complete']} trials in {s['wall_s']:.0f} s, best {s['best']:.4f}"
               f" (trial {s['best_trial']}), converged: {bool(s['converged'])}")
-    (out / "human_gait.json").write_text(json.dumps({
+    (out / f"{a.name}.json").write_text(json.dumps({
         "reference": {"name": ref.name, **{k: v for k, v in ref.condition.items()
                                           if not k.endswith("_n")}},
         "walk_s": a.walk, "targets": [list(t) for t in TARGETS], "sets": rows,
         "studies": studies, "versions": package_versions()}, indent=1) + "\n")
-    curves_figure(out / "human_gait_curves.png", rows, ref)
+    curves_figure(out / f"{a.name}_curves.png", rows, ref)
     if studies:
-        convergence_figure(out / "human_gait_convergence.png", studies)
+        convergence_figure(out / f"{a.name}_convergence.png", studies)
     return 0
 
 
