@@ -533,6 +533,35 @@ def test_sigkill_of_the_whole_command_then_rerun_completes_through_the_heartbeat
     assert len(retry) == 1 and retry[0].state == TrialState.COMPLETE
 
 
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_killing_the_command_ends_its_workers_and_a_rerun_completes(tmp_path, sig):
+    """kill (SIGTERM) or kill -9 of the optimize process alone, not its process group: its
+    worker ends too (it used to go on running trials on its own), and running the command
+    again finishes what it was running. 50 trials of 60-s walks: an orphaned worker would still
+    be walking them long after the 30 s this test waits."""
+    flags = ["--workers", "1", "--heartbeat", "1", *_walking_trials(tmp_path, 60.0)]
+    p = _popen(optimize_args("w", "random", 50, *flags), tmp_path)
+    _, pid = _wait_running_trial(tmp_path / "runs" / "studies" / "w.db", "w")
+    os.kill(p.pid, sig)
+    p.communicate(timeout=60)
+    assert p.returncode == -sig or p.returncode == 128 + sig, p.returncode
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 30:
+        try:
+            os.kill(pid, 0)  # a zombie still answers: reap it if it is ours (it is not)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        raise AssertionError(f"worker {pid} still alive 30 s after its parent got {sig!r}")
+    r = cli(*optimize_args("w", "random", 3, *flags), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = load(tmp_path, "w")
+    assert not [t for t in study.trials if t.state == TrialState.RUNNING]
+    assert sum(t.state == TrialState.COMPLETE for t in study.trials) >= 3
+
+
 # ----------------------------------------------------------------------------- bad input
 
 

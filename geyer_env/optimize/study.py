@@ -35,6 +35,7 @@ import socket
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -435,12 +436,14 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
 
 
 def run_trials(study: optuna.Study, objective_factory, n_target: int, lock: Any = None,
-               converge: tuple[int, float] | None = None) -> None:
+               converge: tuple[int, float] | None = None,
+               alive: Callable[[], bool] | None = None) -> None:
     """Run trials one at a time until the study counts ``n_target`` (see :func:`counts`) or,
-    with ``converge`` = (window, tol), until the stop rule :func:`converged` holds."""
+    with ``converge`` = (window, tol), until the stop rule :func:`converged` holds, or
+    ``alive()`` (when given) turns false."""
     gate = _Gate(lock)
     objective = objective_factory(gate)
-    while True:
+    while alive is None or alive():
         gate.acquire()
         try:
             if counts(study)["counted"] >= n_target:
@@ -475,10 +478,34 @@ class WorkerSpec:
     condition_seed: int = 0
 
 
+def _die_with_parent() -> Callable[[], bool]:
+    """Make this worker process end when the ``optimize`` process that started it ends, however
+    it ends (a SIGKILL included): on Linux the kernel sends the worker SIGTERM when its parent
+    dies (``prctl(PR_SET_PDEATHSIG)``); everywhere, the returned check (is the parent still
+    ours?) stops the trial loop between trials. A worker killed mid-trial leaves that trial
+    RUNNING; its stale heartbeat fails it and queues it again on the next run, as for any kill.
+    Without this a killed parent left its workers running trials on their own."""
+    import signal
+
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass  # no prctl: the check below still stops the loop between trials
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        raise SystemExit(1)
+    return lambda: os.getppid() == parent
+
+
 def worker_main(spec: WorkerSpec, lock: Any) -> None:
     """Entry point of a worker process (Ctrl-C is the parent's: it stops the workers)."""
     import signal
 
+    parent_alive = _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
@@ -496,7 +523,7 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
         cut = co.Cutoffs(**spec.cutoffs)
         run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate,
                                                       cut, conds, spec.condition_seed),
-                   spec.n_target, lock, spec.converge)
+                   spec.n_target, lock, spec.converge, alive=parent_alive)
     except Exception as e:  # noqa: BLE001 (report one line, exit non-zero)
         print(f"geyer-gait optimize: worker {os.getpid()}: error: {type(e).__name__}: {e}",
               file=sys.stderr)
@@ -751,6 +778,23 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
     return errors
 
 
+def _exit_on_sigterm() -> Callable[[], None]:
+    """While a study runs, SIGTERM (``kill``, a batch system's stop) exits like Ctrl-C: the
+    workers are terminated and their trials swept (exit status 143). Returns the restorer of
+    the previous handler. Only the main thread may set handlers: elsewhere nothing changes."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def stop(signum: int, _frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    return lambda: signal.signal(signal.SIGTERM, previous)
+
+
 def optimize(cfg: Config) -> dict[str, Any]:
     """Run (or continue) the study to ``cfg.trials`` trials; returns a summary dict."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -791,6 +835,7 @@ def optimize(cfg: Config) -> dict[str, Any]:
     c = counts(study)
     bar = _Bar(cfg.trials, c["counted"] - c["running"], cfg.study, cfg.quiet)
     rounds = 0
+    restore = _exit_on_sigterm()
     try:
         while True:
             sweep_orphans(study, grace)
@@ -816,6 +861,7 @@ def optimize(cfg: Config) -> dict[str, Any]:
                 break
             time.sleep(min(1.0, cfg.heartbeat))  # trials of a killed run: wait till stale
     finally:
+        restore()
         bar.close()
     c = counts(study)
     out = {"study": cfg.study, "storage": _redact(url), **c,
