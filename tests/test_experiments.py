@@ -639,6 +639,12 @@ def test_human_gait_measures_the_artefacts_and_reads_a_study(tmp_path: Path) -> 
     assert young["peak_grf_BW"] > 2.0 and not young["targets_met"]["peak_grf_BW"]
     assert young["targets_met"]["speed_m_s"]  # it does walk at 1.3 m/s
     assert young["n_targets_met"] == sum(young["targets_met"].values())
+    # the walk is also scored with the gait objective: its terms add up to that score
+    terms = young["gait_terms"]
+    assert young["gait_fitness"] == pytest.approx(
+        terms["alive"] - sum(v for k, v in terms.items() if k != "alive"), abs=1e-6)
+    assert not young["fell"] and young["time_alive_s"] == pytest.approx(12.0)
+    assert terms["limit_knee"] > 0.5  # it hangs on its knee limit, and the objective says so
     study = out["studies"][0]
     assert study["objective"] == "gait" and study["complete"] == 3
     assert study["best_so_far"][-1][1] == study["best"]

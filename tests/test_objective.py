@@ -232,3 +232,24 @@ def test_a_cmaes_study_stops_when_converged_and_says_so(tmp_path):
     bad = cli("optimize", "--study", "d", "--sampler", "tpe", "--trials", "2",
               "--target-speed", "1.3", "--sigma0", "0.1", "--quiet", cwd=tmp_path)
     assert bad.returncode == 2 and "cmaes only" in bad.stderr
+
+
+def test_young_1_3_walks_its_speed_off_the_knee_limit_the_thesis_set_hangs_on():
+    """The shipped young-1.3 (the gait objective's optimum, issue 17) over 20 s: no fall,
+    1.3 +- 0.05 m/s, a better gait-objective score than young-1.3-thesis, and a small fraction
+    of the support young-1.3-thesis takes from the soft knee limit."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.paths import data_dir
+    from geyer_env.summary import summarize
+
+    header = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
+    assert "`gait` objective" in header and pr.load("young-1.3").options["foot_contact"] == "pad"
+    out = {}
+    for name in ("young-1.3", "young-1.3-thesis"):
+        sim = Simulation(name, task=Task(1.3, 20.0, objective="gait"))
+        res = sim.run(20.0, record=True, record_every=20)
+        out[name] = res, summarize(res, sim.biped.body_weight)
+    (new, s_new), (old, _) = out["young-1.3"], out["young-1.3-thesis"]
+    assert not new.fell and abs(s_new["mean_speed_m_s"] - 1.3) < 0.05
+    assert new.episode_return > old.episode_return
+    assert new.terms["limit_knee"] < 0.25 * old.terms["limit_knee"]
