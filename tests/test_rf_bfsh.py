@@ -312,3 +312,13 @@ def test_an_optimiser_space_may_name_the_swing_knee_gains():
     assert s.start_values(start) == {"G_SOL": 1.2, "G_RF": start.knee["G_RF"]}
     with pytest.raises(ConfigError, match="G_RF"):
         sp.from_mapping({"space": {"G_RF": {"low": 1.0, "high": 200.0}}})
+
+
+def test_the_shipped_local_rf_bfsh_space_is_local_plus_the_swing_knee_gains():
+    from geyer_env.optimize import space as sp
+
+    local, rfb = sp.load("local").ranges, sp.load("local-rf-bfsh").ranges
+    assert set(rfb) - set(local) == {"G_RF", "l_off_RF", "G_BFSH", "F_off_BFSH"}
+    assert all(rfb[k] == local[k] for k in local)
+    for name in ("young-1.3", "gh2010-rf-bfsh"):  # its studies' optimum and robust start
+        sp.load("local-rf-bfsh").check_start(pr.load(name))
