@@ -29,6 +29,16 @@ def _skip(text: str) -> int:
     return n
 
 
+def _add_trend_args(p: argparse.ArgumentParser, json_help: str) -> None:
+    """--json, --reference and --skip-strides of the trend commands (compare, compare-pairs)."""
+    p.add_argument("--json", action="store_true", help=json_help)
+    p.add_argument("--reference", default=None, metavar="DIR",
+                   help="reference folder holding aging/boyer2017_trends.csv "
+                   "(default: the packaged reference data)")
+    p.add_argument("--skip-strides", type=_skip, default=3,
+                   help="strides of each leg dropped at the start (default 3)")
+
+
 def add_subcommands(sub) -> None:
     """Add ``analyze``, ``compare`` and ``render`` to an ``add_subparsers`` object."""
     a = sub.add_parser("analyze", help="gait cycles, metrics, human reference comparison, "
@@ -45,12 +55,7 @@ def add_subcommands(sub) -> None:
                        "ageing trends (B against A)")
     c.add_argument("run_a", metavar="RUN_A", help="reference run (e.g. young)")
     c.add_argument("run_b", metavar="RUN_B", help="changed run (e.g. aged)")
-    c.add_argument("--json", action="store_true", help="print the trend table as JSON")
-    c.add_argument("--reference", default=None, metavar="DIR",
-                   help="reference folder holding aging/boyer2017_trends.csv "
-                   "(default: the packaged reference data)")
-    c.add_argument("--skip-strides", type=_skip, default=3,
-                   help="strides of each leg dropped at the start (default 3)")
+    _add_trend_args(c, json_help="print the trend table as JSON")
     c.add_argument("--out", default=None, help="folder of the overlay figures and trends.json "
                    "(default RUN_B/compare_<RUN_A name>)")
     c.add_argument("--no-figures", action="store_true", help="skip the overlay figures")
@@ -60,12 +65,7 @@ def add_subcommands(sub) -> None:
                        "in units of the young runs' spread")
     q.add_argument("--pair", nargs=2, action="append", required=True,
                    metavar=("YOUNG", "AGED"), help="a young run and its aged run (repeat)")
-    q.add_argument("--json", action="store_true", help="print the result as JSON")
-    q.add_argument("--reference", default=None, metavar="DIR",
-                   help="reference folder holding aging/boyer2017_trends.csv "
-                   "(default: the packaged reference data)")
-    q.add_argument("--skip-strides", type=_skip, default=3,
-                   help="strides of each leg dropped at the start (default 3)")
+    _add_trend_args(q, json_help="print the result as JSON")
 
     r = sub.add_parser("render", help="video of a recorded walk (MuJoCo, or --stick)")
     r.add_argument("run_dir", metavar="RUN_DIR", help="folder written by geyer-gait simulate")
