@@ -12,12 +12,15 @@ interpolated linearly in speed to 1.3 m/s, as the issue's table does. Human data
 gaits here; nothing of them enters an objective.
 
     python experiments/human_gait.py [--sets young-1.3-thesis default FILE.toml ...]
-        [--studies young-pad-seed1 ...] [--storage-dir runs/studies] [--walk 60]
+        [--seeds SEED1.toml SEED2.toml SEED3.toml] [--studies young-pad-seed1 ...]
+        [--storage-dir runs/studies] [--walk 60]
         [--out experiments] [--name human_gait]
 
 Writes ``NAME.json`` (default ``human_gait``; per set: the measures, the targets met, the walk's
 gait-objective fitness; per study: the convergence curve, trials, wall time, best trial's terms;
-the settings and package versions), ``NAME_curves.png`` (hip, knee, ankle, vertical GRF against
+with ``--seeds``, the repeatability of the seeds' optima: speeds, cadence spread, pairwise hip
+and knee curve RMSE against the issue's target; the settings and package versions),
+``NAME_curves.png`` (hip, knee, ankle, vertical GRF against
 the human band) and, with studies, ``NAME_convergence.png`` (best fitness against trials).
 """
 
@@ -132,6 +135,37 @@ def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dic
     return out
 
 
+#: The issue's repeatability target for the optimiser seeds' optima: speed 1.3 +- 0.05 m/s each,
+#: cadences within 6 steps/min of each other, hip and knee mean curves within 5 deg RMSE pairwise.
+REPEAT_CADENCE_SPREAD = 6.0  # steps/min
+REPEAT_CURVE_RMSE = 5.0  # deg
+REPEAT_CURVES = ("hip_flexion_deg", "knee_flexion_deg")
+
+
+def repeatability(rows: list[dict]) -> dict:
+    """How far the seeds' optima (``rows``, measured by :func:`measure`) agree: each one's
+    speed, the spread of their cadences (max - min, steps/min), and, for every pair, the RMSE
+    between their mean hip and knee curves (deg, over 0-100 % of the gait cycle)."""
+    cad = [r["cadence_steps_per_min"] for r in rows]
+    pairs = []
+    for i in range(len(rows)):
+        for j in range(i + 1, len(rows)):
+            pair = {"a": rows[i]["name"], "b": rows[j]["name"]}
+            for var in REPEAT_CURVES:
+                d = np.asarray(rows[i]["curves"][var]) - np.asarray(rows[j]["curves"][var])
+                pair[f"{var}_rmse"] = float(np.sqrt(np.mean(d ** 2)))
+            pairs.append(pair)
+    worst = {var: max((p[f"{var}_rmse"] for p in pairs), default=0.0) for var in REPEAT_CURVES}
+    met_ = {"speed_each_1.3_pm_0.05": all(not r["fell"] and met(r["speed_m_s"], 1.25, 1.35)
+                                          for r in rows),
+            "cadence_spread_le_6": (max(cad) - min(cad)) <= REPEAT_CADENCE_SPREAD,
+            **{f"{var}_rmse_le_5": worst[var] <= REPEAT_CURVE_RMSE for var in REPEAT_CURVES}}
+    return {"sets": [r["name"] for r in rows], "speeds_m_s": [r["speed_m_s"] for r in rows],
+            "cadences_steps_per_min": cad, "cadence_spread_steps_per_min": max(cad) - min(cad),
+            "pairs": pairs, "worst_pair_rmse_deg": worst, "targets_met": met_,
+            "repeatable": all(met_.values())}
+
+
 def met(value, lo, hi) -> bool:
     return value is not None and (lo is None or value >= lo) and (hi is None or value <= hi)
 
@@ -209,6 +243,9 @@ def convergence_figure(path: Path, studies: list[dict]) -> None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sets", nargs="*", default=["young-1.3-thesis", "default"])
+    p.add_argument("--seeds", nargs="*", default=[],
+                   help="the optimiser seeds' optima (two or more): measured like --sets and "
+                        "checked against the repeatability target")
     p.add_argument("--studies", nargs="*", default=[])
     p.add_argument("--storage-dir", default="runs/studies")
     p.add_argument("--walk", type=float, default=60.0)
@@ -221,6 +258,9 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     ref = reference_at(SPEED)
     rows = [measure(s, a.walk, ref) for s in a.sets]
+    seed_rows = [measure(s, a.walk, ref) for s in a.seeds]
+    repeat = repeatability(seed_rows) if len(seed_rows) >= 2 else None
+    rows += seed_rows
     studies = [convergence(s, Path(a.storage_dir)) for s in a.studies]
     for r in rows:
         print(f"{r['name']:28s} {r['speed_m_s']:.3f} m/s {r['cadence_steps_per_min']:.1f}/min "
@@ -232,11 +272,17 @@ def main(argv: list[str] | None = None) -> int:
     for s in studies:
         print(f"{s['study']}: {s['complete']} trials in {s['wall_s']:.0f} s, best {s['best']:.4f}"
               f" (trial {s['best_trial']}), converged: {bool(s['converged'])}")
+    if repeat is not None:
+        w = repeat["worst_pair_rmse_deg"]
+        print(f"seeds: cadence spread {repeat['cadence_spread_steps_per_min']:.1f} steps/min, "
+              f"worst pair RMSE hip {w['hip_flexion_deg']:.1f} deg, knee "
+              f"{w['knee_flexion_deg']:.1f} deg; repeatable: {repeat['repeatable']}")
     (out / f"{a.name}.json").write_text(json.dumps({
         "reference": {"name": ref.name, **{k: v for k, v in ref.condition.items()
                                           if not k.endswith("_n")}},
         "walk_s": a.walk, "targets": [list(t) for t in TARGETS], "sets": rows,
-        "studies": studies, "versions": package_versions()}, indent=1) + "\n")
+        "studies": studies, "repeatability": repeat,
+        "versions": package_versions()}, indent=1) + "\n")
     curves_figure(out / f"{a.name}_curves.png", rows, ref)
     if studies:
         convergence_figure(out / f"{a.name}_convergence.png", studies)

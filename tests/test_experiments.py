@@ -538,6 +538,42 @@ def test_young_power_survey_summary_ranks_the_ratio() -> None:
     assert s["rho_reflex"]["k_p"] is None  # constant: no correlation
 
 
+#: The optima of three optimiser seeds of the young gait (issue 17 item 5)
+YOUNG_SEEDS = [REPO / "experiments" / "params" / f"young-1.3-seed{s}.toml" for s in (1, 2, 3)]
+
+
+def test_the_young_seed_optima_share_model_objective_and_budget_and_each_walk_1_3() -> None:
+    """The three seed files are one search run from three optimiser seeds: same model variant,
+    contact, objective, start, space and trial budget, seeds 1, 2, 3, different reflexes; each
+    walks 20 s at 1.3 +- 0.05 m/s without a fall."""
+    import re
+
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+    from geyer_env.summary import summarize
+
+    texts = [f.read_text() for f in YOUNG_SEEDS]
+    sets = [pr.load(f) for f in YOUNG_SEEDS]
+    assert all(p.options == sets[0].options for p in sets)
+    assert sets[0].options["muscle_set"] == "rf_bfsh" and sets[0].options["foot_contact"] == "pad"
+    budgets = set()
+    for seed, text in enumerate(texts, start=1):
+        assert f"study 'young-rfbt1-seed{seed}'" in text and f"seed {seed}\n" in text
+        assert "objective gait" in text and "target speed 1.3 m/s, duration 20.0 s" in text
+        assert "starting set 'start-gh2010-rf-bfsh-pad'" in text
+        budgets.add(int(re.search(r"best of its first (\d+) trials", text).group(1)))
+    assert len(budgets) == 1, f"seed files at different budgets {budgets}"
+    for i in range(3):
+        for j in range(i + 1, 3):
+            assert sets[i].reflex != sets[j].reflex
+    for p in sets:
+        sim = Simulation(p, task=Task(1.3, 20.0, objective="gait"))
+        res = sim.run(20.0, record=True, record_every=20)
+        speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+        assert not res.fell and abs(speed - 1.3) < 0.05, (p.name, res.fall_reason, speed)
+
+
 def test_the_experiments_data_files_load_as_declared() -> None:
     """Every start set, search space and condition file the experiments cite is valid and
     says what its header says it changes."""
@@ -550,10 +586,12 @@ def test_the_experiments_data_files_load_as_declared() -> None:
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
                 "young-1.3-lead.toml": {"lead_leg_hip_drive"},
                 "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
-    files = sorted((REPO / "experiments" / "params").glob("young-*.toml"))
+    files = sorted(f for f in (REPO / "experiments" / "params").glob("young-*.toml")
+                   if f not in YOUNG_SEEDS)
     assert {f.name for f in files} == set(declared)
     reach = sorted((REPO / "experiments" / "params").glob("aged-*-reach*.toml"))
-    assert len(reach) + len(files) == len(list((REPO / "experiments" / "params").glob("*")))
+    assert len(reach) + len(files) + len(YOUNG_SEEDS) == len(
+        list((REPO / "experiments" / "params").glob("*")))
     table1 = sp.load("table1").ranges
     for f in reach:  # trend_reach.md: the metabolic aged set with Table I values, labelled
         speed = f.name.split("-")[1]
@@ -650,3 +688,33 @@ def test_human_gait_measures_the_artefacts_and_reads_a_study(tmp_path: Path) -> 
     assert study["best_so_far"][-1][1] == study["best"]
     assert _png_has_ink(tmp_path / "out" / "human_gait_curves.png")
     assert _png_has_ink(tmp_path / "out" / "human_gait_convergence.png")
+
+
+def test_human_gait_repeatability_is_the_seeds_pairwise_curve_rmse_and_cadence_spread() -> None:
+    """The repeatability check measures what the issue's target says: every seed at 1.3 +- 0.05
+    m/s, cadences within 6 steps/min, hip and knee mean curves within 5 deg RMSE pairwise."""
+    sys.path.insert(0, str(REPO / "experiments"))
+    import human_gait as hg
+
+    pct = np.linspace(0.0, 2 * np.pi, 101)
+
+    def row(name: str, speed: float, cadence: float, hip_shift: float, knee_gain: float) -> dict:
+        return {"name": name, "fell": False, "speed_m_s": speed, "cadence_steps_per_min": cadence,
+                "curves": {"hip_flexion_deg": (20 * np.cos(pct) + hip_shift).tolist(),
+                           "knee_flexion_deg": (30 * knee_gain * (1 - np.cos(pct))).tolist()}}
+
+    two = hg.repeatability([row("a", 1.30, 108.0, 0.0, 1.0), row("b", 1.32, 111.0, 3.0, 1.0)])
+    assert two["pairs"][0]["hip_flexion_deg_rmse"] == pytest.approx(3.0)
+    assert two["pairs"][0]["knee_flexion_deg_rmse"] == pytest.approx(0.0)
+    assert two["cadence_spread_steps_per_min"] == pytest.approx(3.0)
+    assert two["repeatable"]
+    three = hg.repeatability([row("a", 1.30, 108.0, 0.0, 1.0), row("b", 1.32, 111.0, 3.0, 1.0),
+                              row("c", 1.36, 115.0, 0.0, 1.2)])
+    assert len(three["pairs"]) == 3
+    # knee 30*0.2*(1-cos): RMSE = 6*sqrt(1.5) over a whole period, above 5 deg
+    assert three["worst_pair_rmse_deg"]["knee_flexion_deg"] == pytest.approx(
+        6 * np.sqrt(1.5), rel=0.02)
+    assert not three["targets_met"]["knee_flexion_deg_rmse_le_5"]
+    assert not three["targets_met"]["speed_each_1.3_pm_0.05"]  # c walks 1.36 m/s
+    assert not three["targets_met"]["cadence_spread_le_6"]  # 115 - 108 = 7
+    assert three["targets_met"]["hip_flexion_deg_rmse_le_5"] and not three["repeatable"]
