@@ -124,6 +124,24 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--budget", type=int, default=None, metavar="N",
                    help="with --export: the best of the study's first N trials (compare studies "
                         "at the same number of evaluations)")
+    a = sub.add_parser("study-archive", help="write a study to a JSON-lines archive that "
+                       "study-restore turns back into a resumable study (for version control "
+                       "or another machine)")
+    a.add_argument("study", help="study name")
+    a.add_argument("--storage", default=None, help="Optuna storage URL (default: sqlite file "
+                   "runs/studies/NAME.db)")
+    a.add_argument("--out", required=True, metavar="FILE", help="archive to write (replaced "
+                   "whole: written to FILE.tmp, then renamed)")
+    a.add_argument("--keep-sampler-state", type=int, default=50, metavar="N",
+                   help="keep the sampler's pickled state on the newest N trials only (CMA-ES "
+                        "restores from the newest; default 50)")
+    rs = sub.add_parser("study-restore", help="recreate a study from a study-archive file; "
+                        "optimize then continues it")
+    rs.add_argument("archive", help="archive file written by study-archive")
+    rs.add_argument("--study", default=None, help="name of the restored study (default: the "
+                    "archived name)")
+    rs.add_argument("--storage", default=None, help="Optuna storage URL (default: sqlite file "
+                    "runs/studies/NAME.db)")
     from geyer_env.analysis.cli import add_subcommands
 
     add_subcommands(sub)
@@ -295,12 +313,41 @@ def cmd_study_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study_archive(args: argparse.Namespace) -> int:
+    import optuna
+
+    from geyer_env.optimize.archive import archive
+    from geyer_env.optimize.study import load_existing
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    r = archive(load_existing(args.study, args.storage), args.out, args.keep_sampler_state)
+    print(f"study {args.study}: {r['n_trials']} trials archived in {r['path']} "
+          f"({r['bytes'] / 1024:.0f} KiB)")
+    return 0
+
+
+def cmd_study_restore(args: argparse.Namespace) -> int:
+    import optuna
+
+    from geyer_env.optimize.archive import read_archive, restore
+    from geyer_env.optimize.study import check_study_name, storage_url
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    name = args.study or read_archive(Path(args.archive))[0]["study_name"]
+    check_study_name(name)
+    url = storage_url(name, args.storage)
+    study = restore(args.archive, url, name)
+    print(f"study {name} restored with {len(study.trials)} trials into {url}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from geyer_env.errors import ConfigError
 
     commands = {"simulate": cmd_simulate, "bench": cmd_bench, "optimize": cmd_optimize,
-                "study-report": cmd_study_report}
+                "study-report": cmd_study_report, "study-archive": cmd_study_archive,
+                "study-restore": cmd_study_restore}
     from geyer_env.analysis import cli as analysis_cli
 
     commands.update(dict.fromkeys(analysis_cli.COMMANDS, analysis_cli.run))
