@@ -76,8 +76,13 @@ R = {name: i for i, name in enumerate(REFLEX_NAMES)}
 #: "length"``, as GH10's HFL) or a brake on knee flexion (``"knee_velocity"``, their knee-holding
 #: module); BFSH, excited with HAM in late swing from HAM's force (``bfsh_swing_law =
 #: "ham_force"``, their leg-stopping module) or a brake on knee extension
-#: (``"knee_velocity"``). Each law's terms are rectified; in stance both muscles take S0.
-#: Defaults: the values of the shipped gh2010-rf-bfsh set (tuned by hand, docs/model.md).
+#: (``"knee_velocity"``). Each law's terms are rectified; in stance BFSH takes S0, and so does
+#: RF unless G_RF_stance is set. Two ingredients of SCONE's nine-muscle GH2010 controllers
+#: (ControllerGH2010M18 v9; H0918RS2v3 for the stance one), off at their default 0: G_HAMRF,
+#: HAM's swing length inhibition of RF (either rf_swing_law), and G_RF_stance, RF's share of
+#: the stance trunk-balance PD. Defaults: the values of the shipped gh2010-rf-bfsh set (tuned
+#: by hand, docs/model.md); for the SCONE gains, 0 (a set that does not name them walks as
+#: before they existed).
 KNEE: dict[str, Spec] = {
     "G_RF": Spec(2.0, 0.0, 100.0, "1/l_opt",
                  "RF length feedback gain (swing): G_RF [l_RF - l_off_RF]+"),
@@ -89,11 +94,24 @@ KNEE: dict[str, Spec] = {
     "F_off_BFSH": Spec(0.0, 0.0, 1.0, "F_max", "HAM force offset of the BFSH law"),
     "G_BFSH_knee_v": Spec(0.1, 0.0, 10.0, "s/rad",
                           "BFSH gain on the knee's extension rate (swing, knee_velocity law)"),
+    "G_HAMRF": Spec(0.0, 0.0, 200.0, "1/l_opt",
+                    "HAM length inhibition of RF (swing, either rf_swing_law): RF's drive minus "
+                    "G_HAMRF [l_HAM - l_off_HAMRF]+, as GH10's G_HAMHFL on HFL; from SCONE's "
+                    "ControllerGH2010M18 v9 (its RF length reflex on HAM, KL about -4, L0 0.85); "
+                    "0 = off"),
+    "l_off_HAMRF": Spec(0.85, 0.0, 2.0, "l_opt",
+                        "HAM length offset of the HAM->RF inhibition (SCONE v9: L0 0.85)"),
+    "G_RF_stance": Spec(0.0, 0.0, 10.0, "1",
+                        "RF stance gain on the trunk-balance PD's hip-flexor share (stance): "
+                        "S0 + G_RF_stance pd_HFL gate, pd_HFL = [-k_p e - k_d de]+ with HFL's "
+                        "load gate; after the stance pelvis-tilt PD reflex on RF of SCONE's "
+                        "ControllerGH2010M18 v9 and H0918RS2v3; 0 = off (RF takes S0)"),
 }
 KNEE_NAMES: tuple[str, ...] = tuple(KNEE)
 #: Index of each swing-knee gain in the controller vector (after the 22 of Table I).
 K = {name: len(REFLEX_NAMES) + i for i, name in enumerate(KNEE_NAMES)}
-K_G_RF, K_L_OFF_RF, K_G_RF_V, K_G_BFSH, K_F_OFF_BFSH, K_G_BFSH_V = (K[n] for n in KNEE_NAMES)
+K_G_RF, K_L_OFF_RF, K_G_RF_V, K_G_BFSH, K_F_OFF_BFSH, K_G_BFSH_V, K_G_HAMRF, K_L_OFF_HAMRF, \
+    K_G_RF_ST = (K[n] for n in KNEE_NAMES)
 #: Every parameter of the [reflex] table (what an optimiser's space may name): Table I's, then
 #: the swing-knee gains.
 TUNABLE: dict[str, Spec] = REFLEX | KNEE

@@ -10,7 +10,8 @@ Delays (GH10 round-trip values): 20 ms for the ankle muscles' signals (F_SOL, F_
 l_HFL, l_HAM, theta, dtheta, leg load, and the hip rate of the ``swing_retraction_drive`` option).
 With the rf_bfsh muscle set, RF's length is a hip-level signal (5 ms, as HAM's and HFL's, the
 other thigh muscles that span the hip), BFSH reads HAM's force (5 ms) and both read the knee
-rate on its 10 ms line.
+rate on its 10 ms line. The SCONE ingredients of that set (``G_HAMRF``, ``G_RF_stance``; off at 0)
+read HAM's length on its 5 ms line and the stance balance PD's own delayed trunk signals.
 A delay of n = round(delay/dt) steps returns at step k the sample written at step k - n.
 Ground-force signals already arrive one step late (the contact solve of a step is known after
 it), so their buffers hold one step less and their total delay is exactly the nominal one.
@@ -118,7 +119,9 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
     parameters in REFLEX_NAMES order (ReflexParams.controller_vector: with 18 muscles the
     swing-knee gains KNEE_NAMES follow); ``ro``: option vector; ``bw_over_hat_weight``: body
     weight / HAT weight; ``bw``: body weight [N]. ``stim`` receives S in [0.01, 1]; its length
-    says the muscle set (18: RF and BFSH at 14 + 2 leg + 0, 1, their laws in :func:`_knee`).
+    says the muscle set (18: RF and BFSH at 14 + 2 leg + 0, 1, their swing laws in
+    :func:`_knee`; with G_HAMRF > 0 RF's swing drive loses G_HAMRF [l_HAM - l_off_HAMRF]+, and
+    with G_RF_stance > 0 RF in stance is S0 + G_RF_stance pd_hfl gate, HFL's gated balance term).
     """
     extra = stim.shape[0] > N_MUSCLES
     L = buf.shape[2]
@@ -218,6 +221,7 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
 
     for leg in range(2):
         o = leg * 7
+        rf_stance = s0  # RF in stance (rf_bfsh set): S0, or with G_RF_stance its balance share
         ta_len = delayed(leg, D_L_TA) - l_off_TA
         if ro[pr.O_TA_RECT] == 1.0:
             ta_len = _pos(ta_len)
@@ -253,6 +257,10 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
                 ham = S0_BAL + pd_ham * gate
                 glu = S0_BAL + pd_glu * gate
                 hfl = S0_BAL + pd_hfl * gate
+            # rf_bfsh, SCONE's stance RF: S0 + G_RF_stance pd_hfl gate (the gated PD term only,
+            # whatever s0_bal_in_gate says); skipped at 0 so that the stimulation stays S0
+            if extra and rp[pr.K_G_RF_ST] != 0.0:
+                rf_stance = _clip_stim(s0 + rp[pr.K_G_RF_ST] * pd_hfl * gate)
             # leading leg in double support: the other leg is the trailing one
             lead = ro[pr.O_LEAD_DRIVE] * gait[G_TRAILING + 1 - leg]
             stim[o + HAM] = ham + lead
@@ -280,11 +288,14 @@ def reflex_step(obs: np.ndarray, t: float, dt: float, rp: np.ndarray, ro: np.nda
         if extra:
             x = N_MUSCLES + 2 * leg
             if gait[G_STANCE + leg] > 0.5:
-                stim[x] = s0
+                stim[x] = rf_stance
                 stim[x + 1] = s0
             else:
                 rf, bfsh = _knee(delayed(leg, D_L_RF), delayed(leg, D_F_HAM),
                                  delayed(leg, D_DPHI_K), rp, ro)
+                # SCONE's HAM->RF inhibition, as G_HAMHFL on HFL: - G_HAMRF [l_HAM - l_off]+
+                if rp[pr.K_G_HAMRF] != 0.0:
+                    rf -= rp[pr.K_G_HAMRF] * _pos(delayed(leg, D_L_HAM) - rp[pr.K_L_OFF_HAMRF])
                 stim[x] = _clip_stim(s0 + rf)
                 stim[x + 1] = _clip_stim(s0 + bfsh)
 
@@ -301,7 +312,8 @@ def _knee(l_rf: float, f_ham: float, dphi_k: float, rp: np.ndarray, ro: np.ndarr
     RF: ``rf_swing_law`` "length": G_RF [l_RF - l_off_RF]+; "knee_velocity":
     G_RF_knee_v [-dphi_k]+ (brakes knee flexion). BFSH: ``bfsh_swing_law`` "ham_force":
     G_BFSH [F_HAM - F_off_BFSH]+ (with HAM, stops the leg in late swing); "knee_velocity":
-    G_BFSH_knee_v [dphi_k]+ (brakes knee extension)."""
+    G_BFSH_knee_v [dphi_k]+ (brakes knee extension). The caller subtracts the HAM->RF
+    inhibition (G_HAMRF) from RF's drive."""
     if ro[pr.O_RF_LAW] == 0.0:
         rf = rp[pr.K_G_RF] * _pos(l_rf - rp[pr.K_L_OFF_RF])
     else:

@@ -651,6 +651,27 @@ def test_a_study_from_before_an_option_existed_resumes(random_study, tmp_path, c
     assert len(load(work, "walk").trials) == 5
 
 
+def test_a_study_from_before_a_reflex_gain_existed_resumes():
+    """A nine-muscle study's stored start set from before the SCONE gains (G_HAMRF, l_off_HAMRF,
+    G_RF_stance) lacks them: they had their defaults, so it resumes; a stored value that
+    differs from --params is refused."""
+    start = pr.load("gh2010-rf-bfsh")
+    stored = dict(start.to_dict()["reflex"])
+    for name in ("G_HAMRF", "l_off_HAMRF", "G_RF_stance"):
+        del stored[name]  # as stored by a study created before these gains
+    study = optuna.create_study(direction="maximize")
+    study.set_user_attr("params", start.name)
+    study.set_user_attr("start_reflex", stored)
+    study.set_user_attr("start_options", dict(start.options))
+    space = spc.load("local-rf-bfsh")
+    st._check_resume(study, start, Task(), space)
+    with pytest.raises(ConfigError, match="differs from it"):
+        st._check_resume(study, start.with_values(G_HAMRF=1.0), Task(), space)
+    study.set_user_attr("start_reflex", stored | {"G_RF": 2.5})
+    with pytest.raises(ConfigError, match="differs from it"):
+        st._check_resume(study, start, Task(), space)
+
+
 def test_in_memory_storage_is_refused():
     with pytest.raises(ConfigError, match="in-memory"):
         st.sqlite_file("sqlite:///:memory:")

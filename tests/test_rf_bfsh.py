@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -31,6 +32,7 @@ from geyer_env.model import I_DOF, I_QPOS, JOINT_SIGN, geyer_to_q, load_biped, q
 from geyer_env.muscles import (
     BFSH,
     GEOMETRY,
+    HAM,
     RF,
     default_muscle_params,
     geometry_table,
@@ -149,8 +151,10 @@ def test_a_pure_force_moves_the_joints_in_mujoco_as_anatomy_says(muscle, moves):
 
 # ---- reflex laws --------------------------------------------------------------------------------
 def constant_input(params: pr.ReflexParams, load: float, l_rf: float, f_ham: float,
-                   dphi_k: float, steps: int = 60) -> np.ndarray:
-    """Stimulations after ``steps`` steps (every delay line full) of a constant observation."""
+                   dphi_k: float, steps: int = 60, l_ham: float = 1.0,
+                   theta: float = 0.0) -> np.ndarray:
+    """Stimulations after ``steps`` steps (every delay line full) of a constant observation
+    (every other muscle's l_CE 1 l_opt, HAM's ``l_ham``; trunk pitch ``theta``, at rest)."""
     dt = 0.0005
     ro = params.option_vector()
     n, buf, gait = rf.new_state(dt, ro)
@@ -159,6 +163,8 @@ def constant_input(params: pr.ReflexParams, load: float, l_rf: float, f_ham: flo
     obs[ob.DPHI + 1] = obs[ob.DPHI + 4] = dphi_k
     obs[ob.LOAD] = obs[ob.LOAD + 1] = load
     obs[ob.L:ob.L + 14] = 1.0
+    obs[ob.L + HAM] = obs[ob.L + 7 + HAM] = l_ham
+    obs[ob.THETA] = theta
     obs[ob.F + 4] = obs[ob.F + 11] = f_ham  # HAM
     if params.n_muscles == 18:
         obs[ob.L_X] = obs[ob.L_X + 2] = l_rf
@@ -198,12 +204,103 @@ def test_the_swing_knee_laws_are_silent_in_stance_and_leave_the_gh10_muscles_alo
         np.testing.assert_array_equal(nine[:14], seven)
 
 
+# SCONE's two nine-muscle ingredients (G_HAMRF, G_RF_stance), off at their default 0
+RF_DRIVE = {  # rf_swing_law: (its gains, its swing drive above S0 on the inputs below)
+    "length": ({"G_RF": 2.5, "l_off_RF": 0.9}, 2.5 * (1.1 - 0.9)),
+    "knee_velocity": ({"G_RF_knee_v": 0.2}, 0.2 * 3.0),
+}
+
+
+@pytest.mark.parametrize("law", list(RF_DRIVE))
+def test_ham_length_inhibits_rf_in_swing_above_its_offset_for_either_rf_law(law):
+    """RF = S0 + drive - G_HAMRF [l_HAM - l_off_HAMRF]+ (SCONE v9's HAM->RF length reflex)."""
+    gains, drive = RF_DRIVE[law]
+    base = NINE.with_values(rf_swing_law=law, **gains)
+    inputs = dict(load=0.0, l_rf=1.1, f_ham=0.3, dphi_k=-3.0, l_ham=1.0)
+    off = constant_input(base, **inputs)
+    assert off[14] == off[16] == 0.01 + drive  # G_HAMRF = 0 by default: as before
+    on = constant_input(base.with_values(G_HAMRF=0.5, l_off_HAMRF=0.85), **inputs)
+    assert on[14] == on[16] == 0.01 + (drive - 0.5 * (1.0 - 0.85))  # inside the clip range
+    assert off[14] - on[14] == pytest.approx(0.5 * (1.0 - 0.85), abs=1e-15)
+    np.testing.assert_array_equal(np.delete(on, [14, 16]), np.delete(off, [14, 16]))
+    short = constant_input(base.with_values(G_HAMRF=0.5, l_off_HAMRF=1.05), **inputs)
+    np.testing.assert_array_equal(short, off)  # HAM shorter than the offset: rectified away
+
+
+@pytest.mark.parametrize("gating, s0_in_gate", [("load_fraction", False),
+                                                ("load_fraction", True),
+                                                ("k_bw_load", False)])
+def test_rf_in_stance_takes_the_gated_hip_flexor_share_of_the_balance_pd(gating, s0_in_gate):
+    """RF = S0 + G_RF_stance pd_hfl gate in stance (SCONE's stance RF pelvis-tilt reflex), with
+    HFL's gate and PD term; BFSH stays S0; G_RF_stance = 0 leaves RF at S0 exactly."""
+    p = NINE.with_values(balance_gating=gating, s0_bal_in_gate=s0_in_gate)
+    load, theta = 0.5, -0.05  # leaning back: the hip flexors' PD share is positive
+    r = p.reflex
+    pd_hfl = rf._balance_pd(theta - r["theta_ref"], 0.0, r["k_p"], r["k_d"],
+                            p.options["glu_kp_factor"])[2]
+    gate = min(load * BW_OVER_HAT, 1.0) if gating == "load_fraction" else r["k_bw"] * load
+    assert pd_hfl > 0.1 and 0.5 < gate < 1.0
+    off = constant_input(p, load=load, l_rf=1.2, f_ham=0.4, dphi_k=-3.0, theta=theta)
+    assert (off[14:] == 0.01).all()
+    on = constant_input(p.with_values(G_RF_stance=1.5), load=load, l_rf=1.2, f_ham=0.4,
+                        dphi_k=-3.0, theta=theta)
+    assert on[14] == on[16] == pytest.approx(0.01 + 1.5 * pd_hfl * gate, abs=1e-15)
+    assert on[14] < 1.0 and on[15] == on[17] == 0.01
+    np.testing.assert_array_equal(on[:14], off[:14])
+    # the gated PD term only: HFL's own stance stimulation also holds S0_BAL (and delta_S)
+    leading = 0 if on[6] < on[13] else 1
+    hfl = (r["S0_BAL"] + pd_hfl) * gate if s0_in_gate else r["S0_BAL"] + pd_hfl * gate
+    assert on[7 * leading + 6] == pytest.approx(hfl, abs=1e-15)
+
+
+def test_a_file_without_the_scone_gains_walks_bit_for_bit_as_with_them_written_as_zero(
+        tmp_path):
+    shipped = pr.params_dir() / "gh2010-rf-bfsh.toml"
+    text = shipped.read_text()
+    assert not any(n in text for n in ("G_HAMRF", "l_off_HAMRF", "G_RF_stance"))
+    p = pr.load(shipped)
+    assert (p.knee["G_HAMRF"], p.knee["l_off_HAMRF"], p.knee["G_RF_stance"]) == (0.0, 0.85, 0.0)
+    zero = tmp_path / "zero.toml"  # an offset has no effect while its gain is 0
+    zero.write_text(text.replace("[reflex]\n", "[reflex]\nG_HAMRF = 0.0\nl_off_HAMRF = 0.6\n"
+                                             "G_RF_stance = 0.0\n", 1))
+    q = pr.load(zero)
+    assert q.knee["l_off_HAMRF"] == 0.6 and q.knee["G_HAMRF"] == q.knee["G_RF_stance"] == 0.0
+    a, b = (Simulation(s).run(1.0, record=True) for s in (p, q))
+    assert a.steps == b.steps == 2000
+    np.testing.assert_array_equal(a.records, b.records)
+    assert a.episode_return == b.episode_return
+
+
+@pytest.mark.parametrize("name, value, allowed", [
+    ("G_HAMRF", -0.5, "[0, 200]"), ("G_HAMRF", 250.0, "[0, 200]"),
+    ("l_off_HAMRF", -0.1, "[0, 2]"), ("l_off_HAMRF", 2.5, "[0, 2]"),
+    ("G_RF_stance", -1.0, "[0, 10]"), ("G_RF_stance", 12.0, "[0, 10]"),
+    ("G_RF_stance", math.nan, "[0, 10]")])
+def test_out_of_range_scone_gains_are_one_line_errors_naming_field_and_range(
+        tmp_path, name, value, allowed):
+    with pytest.raises(ConfigError) as e:
+        pr.from_mapping({"reflex": {name: value}})
+    msg = str(e.value)
+    assert msg == f"[reflex] {name} = {value!r} is outside its allowed range {allowed}"
+    with pytest.raises(ConfigError, match=rf"{name} .*{re.escape(allowed)}"):
+        NINE.with_values(**{name: value})
+    if math.isfinite(value):
+        f = tmp_path / "bad.toml"
+        f.write_text(f"[reflex]\n{name} = {value}\n")
+        with pytest.raises(ConfigError) as e:
+            pr.load(f)
+        assert "\n" not in str(e.value) and str(e.value).endswith(msg)
+    with pytest.raises(ConfigError, match=rf"\[reflex\] {name} must be a number in "
+                                          rf"{re.escape(allowed)}"):
+        pr.from_mapping({"reflex": {name: "1"}})
+
+
 # ---- parameters ---------------------------------------------------------------------------------
 def test_swing_knee_gains_load_from_reflex_default_and_round_trip(tmp_path):
     assert pr.load("gh2010").knee == {k: s.value for k, s in pr.KNEE.items()}
     assert "G_RF" not in pr.load("gh2010").to_toml()  # a GH10 set's file does not change
     p = pr.load("gh2010-rf-bfsh")
-    assert p.n_muscles == 18 and p.controller_vector().shape == (28,)
+    assert p.n_muscles == 18 and p.controller_vector().shape == (31,)
     f = tmp_path / "x.toml"
     f.write_text(p.with_values(G_BFSH=0.7).to_toml())
     back = pr.load(f)
@@ -322,3 +419,19 @@ def test_the_shipped_local_rf_bfsh_space_is_local_plus_the_swing_knee_gains():
     assert all(rfb[k] == local[k] for k in local)
     for name in ("young-1.3", "gh2010-rf-bfsh"):  # its studies' optimum and robust start
         sp.load("local-rf-bfsh").check_start(pr.load(name))
+
+
+def test_the_shipped_scone_space_is_local_rf_bfsh_plus_the_scone_gains():
+    from geyer_env.optimize import space as sp
+
+    rfb, scone = sp.load("local-rf-bfsh"), sp.load("local-rf-bfsh-scone")
+    assert "local-rf-bfsh-scone" in sp.shipped()
+    assert set(scone.ranges) - set(rfb.ranges) == {"G_HAMRF", "l_off_HAMRF", "G_RF_stance"}
+    assert all(scone.ranges[k] == rfb.ranges[k] for k in rfb.ranges)
+    got = {k: (scone.ranges[k].low, scone.ranges[k].high, scone.ranges[k].log)
+           for k in ("G_HAMRF", "l_off_HAMRF", "G_RF_stance")}
+    assert got == {"G_HAMRF": (0.0, 8.0, False), "l_off_HAMRF": (0.6, 1.1, False),
+                   "G_RF_stance": (0.0, 3.0, False)}
+    assert scone.names[-3:] == ["G_HAMRF", "l_off_HAMRF", "G_RF_stance"]
+    for name in ("young-1.3", "gh2010-rf-bfsh"):  # the gains' defaults lie inside
+        scone.check_start(pr.load(name))

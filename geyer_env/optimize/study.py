@@ -636,12 +636,15 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         if was != now:
             raise ConfigError(f"study '{study.study_name}' was created with {flag} {was:g}; "
                               f"got {now:g} (its trial values would not be comparable)")
-    # options the study predates took their defaults (as a partial parameter file does)
-    if "start_reflex" in a and (a["start_reflex"] != start.to_dict()["reflex"] or pr.from_mapping(
-            {"reflex": a["start_reflex"], "options": a.get("start_options") or {}}).options
-            != start.options):
-        raise ConfigError(f"study '{study.study_name}' started from the set "
-                          f"'{a.get('params')}'; --params {start.name} differs from it")
+    # options and reflex gains (e.g. the swing-knee gains) the study predates took their
+    # defaults (as a partial parameter file does): compare the stored set filled with them
+    if "start_reflex" in a:
+        stored = pr.from_mapping({"reflex": a["start_reflex"],
+                                  "options": a.get("start_options") or {}})
+        if stored.to_dict()["reflex"] != start.to_dict()["reflex"] or \
+                stored.options != start.options:
+            raise ConfigError(f"study '{study.study_name}' started from the set "
+                              f"'{a.get('params')}'; --params {start.name} differs from it")
     if a.get("model_version", MODEL_VERSION) != MODEL_VERSION:
         raise ConfigError(f"study '{study.study_name}' was run with model "
                           f"{a['model_version']}; this is {MODEL_VERSION}")
