@@ -102,6 +102,7 @@ nav:
       - A human young gait (in progress): experiments/human_gait.md
       - The young set (young-1.3-thesis): experiments/young_1_3.md
       - The aged sets: experiments/aged_sets.md
+      - Ageing over three seeds: experiments/aged_seeds.md
       - Does the fitness decide the trends?: experiments/aged_fitness.md
       - Spasticity: experiments/spasticity.md
       - Ankle exoskeleton on the aged models: experiments/exo_aged.md

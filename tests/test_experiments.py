@@ -590,7 +590,8 @@ def test_the_experiments_data_files_load_as_declared() -> None:
                    if f not in YOUNG_SEEDS)
     assert {f.name for f in files} == set(declared)
     reach = sorted((REPO / "experiments" / "params").glob("aged-*-reach*.toml"))
-    assert len(reach) + len(files) + len(YOUNG_SEEDS) == len(
+    n_aged = sum(len(f) for f in AGED_SEEDS.values())
+    assert len(reach) + len(files) + len(YOUNG_SEEDS) + n_aged == len(
         list((REPO / "experiments" / "params").glob("*")))
     table1 = sp.load("table1").ranges
     for f in reach:  # trend_reach.md: the metabolic aged set with Table I values, labelled
@@ -718,3 +719,65 @@ def test_human_gait_repeatability_is_the_seeds_pairwise_curve_rmse_and_cadence_s
     assert not three["targets_met"]["speed_each_1.3_pm_0.05"]  # c walks 1.36 m/s
     assert not three["targets_met"]["cadence_spread_le_6"]  # 115 - 108 = 7
     assert three["targets_met"]["hip_flexion_deg_rmse_le_5"] and not three["repeatable"]
+
+
+#: The aged re-adaptations of the three young seeds (issue 18 item 1), per speed
+AGED_SEEDS = {v: [REPO / "experiments" / "params" / f"aged-{v}-seed{s}.toml" for s in (1, 2, 3)]
+              for v in ("1.3", "1.0")}
+
+
+def test_the_aged_seed_sets_are_re_adapted_from_their_young_seed_like_it() -> None:
+    """Each aged-V-seedS.toml is the study aged-V-seedS: started from young-1.3-seedS under the
+    aged condition, the young seeds' objective, model variant and space, target V, seed S, with
+    its budget or the stop rule's verdict in its header; each walks 20 s under the aged
+    condition without a fall."""
+    import re
+
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+
+    young = [pr.load(f) for f in YOUNG_SEEDS]
+    for v, files in AGED_SEEDS.items():
+        for seed, f in enumerate(files, start=1):
+            text, p = f.read_text(), pr.load(f)
+            assert f"study 'aged-{v}-seed{seed}'" in text and f"seed {seed}\n" in text
+            assert f"starting set 'young-1.3-seed{seed}'" in text
+            assert f"target speed {v} m/s, duration 20.0 s" in text and "objective gait" in text
+            assert "conditions [aged]" in text and "--space local-rf-bfsh" in text
+            assert re.search(r"best of its first \d+ trials|stopped by the rule", text)
+            assert p.options == young[seed - 1].options  # same model variant and contact
+            assert p.reflex != young[seed - 1].reflex
+            sim = Simulation(p, conditions=["aged"], task=Task(float(v), 20.0, objective="gait"))
+            res = sim.run(20.0)
+            assert not res.fell, (f.name, res.fall_reason, res.time_alive)
+
+
+def test_aged_seeds_short_scores_the_trends_over_the_three_seed_pairs(tmp_path: Path) -> None:
+    """aged_seeds.py walks the young and aged seed sets, and its per-trend counts are the
+    pairs' own `compare --json` verdicts summed (checked against the command for every pair)."""
+    r = run("aged_seeds.py", "--short", "--speeds", "1.3", "--out", str(tmp_path / "s"),
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "s" / "aged_seeds.json").read_text())
+    assert set(res["runs"]) == {f"young-seed{s}" for s in (1, 2, 3)} | {
+        f"aged-1.3-seed{s}" for s in (1, 2, 3)}
+    for s in (1, 2, 3):
+        row = res["runs"][f"aged-1.3-seed{s}"]
+        assert row["conditions"] == ["aged"] and row["target_speed_m_s"] == 1.3
+        assert row["at_target"] == (not row["fell"] and abs(row["speed_m_s"] - 1.3) <= 0.05)
+    sc = res["trends"]["1.3"]
+    assert len(sc["pairs"]) == 3 and sc["total"] == len(sc["trends"]) == 23
+    per_pair = []
+    for s in (1, 2, 3):
+        out = subprocess.run([sys.executable, "-m", "geyer_env.analysis.cli", "compare",
+                              f"young-seed{s}", f"aged-1.3-seed{s}", "--json", "--no-figures"],
+                             capture_output=True, text=True, cwd=tmp_path / "s",
+                             env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=300)
+        assert out.returncode == 0, out.stderr
+        per_pair.append(json.loads(out.stdout))
+    assert [p["confirmed"] for p in sc["pairs"]] == [p["confirmed"] for p in per_pair]
+    for i, t in enumerate(sc["trends"]):
+        assert t["confirmed_pairs"] == sum(p["trends"][i]["confirmed"] for p in per_pair)
+    assert sc["confirmed_in_every_pair"] == sum(t["confirmed_pairs"] == 3 for t in sc["trends"])
+    assert "Confirmed in every pair" in (tmp_path / "s" / "aged_seeds.md").read_text()

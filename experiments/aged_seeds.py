@@ -1,0 +1,181 @@
+"""Which ageing trends survive the optimiser's seed? Three young/aged pairs per speed.
+
+Question: re-adapted to the aged muscles (Thelen 2003, ``--condition aged``) with the same
+predictive objective, model variant and stop rule as the young gait, which of the 23 ageing
+trends does the model reproduce in every one of three optimiser seeds' young/aged pairs, at
+1.3 and at 1.0 m/s, and does every aged set walk 60 s at its target speed? Answer:
+experiments/aged_seeds.md.
+
+    python experiments/aged_seeds.py [--seeds 1 2 3] [--speeds 1.3 1.0] [--duration 60]
+        [--out runs/aged_seeds] [--reuse] [--short]
+
+For each seed S it walks ``experiments/params/young-1.3-seedS.toml`` (run ``young-seedS``) and
+``experiments/params/aged-V-seedS.toml`` under the aged condition (run ``aged-V-seedS``) with
+``geyer-gait simulate`` (500 Hz), analyses every run (``geyer-gait analyze``) and scores the
+trends over the pairs per speed with ``geyer-gait compare-pairs``' scoring
+(:mod:`geyer_env.analysis.robust_trends`: per trend the pairs confirming it, the mean effect
+in units of the young seeds' spread, the verdict reproduced / contradicted / noise). Writes
+OUT/aged_seeds.json (the commands, per speed the robust scoring, per run the spatio-temporal
+measures and whether an aged set walks at its target +- 0.05 m/s) and OUT/aged_seeds.md (the
+tables). ``--short`` walks 10 s without figures (CI).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import runner  # noqa: E402
+
+REPO = runner.REPO
+PARAMS = REPO / "experiments" / "params"
+RECORD_HZ = 500
+SHORT_DURATION = 10.0  # s: enough strides after the first 3 for a mean cycle
+SPEED_TOL = 0.05  # m/s: the issue's "every aged set walks 60 s at its target +- 0.05 m/s"
+#: the issue's targets: trends confirmed in every seed pair, per aged speed
+TARGETS = {"1.3": 12, "1.0": 14}
+#: (key in metrics.json or summary.json, label, format)
+SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
+                  ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
+                  ("step_length_m", "step length [m]", ".3f"),
+                  ("stance_pct", "stance [% cycle]", ".1f"),
+                  ("double_support_pct", "double support [% cycle]", ".1f"),
+                  ("trunk_lean_mean_deg", "trunk forward lean, mean [deg]", ".1f"),
+                  ("cost_of_transport_umberger_J_per_kg_m",
+                   "metabolic cost of transport, Umberger 2003 [J/(kg m)]", ".2f")]
+
+
+def plan(seeds: list[int], speeds: list[str]) -> list[tuple[str, Path, list[str], float | None]]:
+    """(run name, parameter file, conditions, target speed or None for the young runs)."""
+    runs: list[tuple[str, Path, list[str], float | None]] = []
+    for s in seeds:
+        runs.append((f"young-seed{s}", PARAMS / f"young-1.3-seed{s}.toml", [], None))
+    for v in speeds:
+        for s in seeds:
+            runs.append((f"aged-{v}-seed{s}", PARAMS / f"aged-{v}-seed{s}.toml", ["aged"],
+                         float(v)))
+    missing = [str(p.relative_to(REPO)) for _, p, _, _ in runs if not p.is_file()]
+    if missing:
+        raise SystemExit(f"aged_seeds: missing parameter file(s): {', '.join(missing)}")
+    return runs
+
+
+def _reusable(run_dir: Path, duration: float, params: Path) -> bool:
+    try:
+        s = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return (Path(s.get("params_source", "")).resolve() == params.resolve()
+            and abs(s.get("time_alive_s", -1.0) - duration) < 0.01
+            and (run_dir / "metrics.json").is_file())
+
+
+def run(seeds: list[int], speeds: list[str], duration: float, out: Path, reuse: bool,
+        short: bool) -> dict:
+    from geyer_env.analysis.robust_trends import robust_trends
+
+    if short:
+        duration = min(duration, SHORT_DURATION)
+    nf = ["--no-figures"] if short else []
+    out.mkdir(parents=True, exist_ok=True)
+    runs = plan(seeds, speeds)
+    sims = [(name, runner.simulate_cmd(name, str(p), conds, duration, record_hz=RECORD_HZ))
+            for name, p, conds, _ in runs
+            if not (reuse and _reusable(out / name, duration, p))]
+    runner.run_all([c for _, c in sims], out, parallel=2)
+    fresh = {n for n, _ in sims}
+    walked = {}
+    for name, p, conds, v in runs:
+        summary = json.loads((out / name / "summary.json").read_text())
+        stale = name in fresh or not (out / name / "metrics.json").is_file()
+        if not summary.get("fell") and stale:
+            runner.run(["geyer-gait", "analyze", name, *nf], out)
+        metrics = {} if summary.get("fell") else json.loads(
+            (out / name / "metrics.json").read_text())
+        both = {**summary, **metrics}
+        row = {"params": str(p.relative_to(REPO)), "conditions": conds,
+               "fell": bool(summary.get("fell")), "time_alive_s": summary.get("time_alive_s"),
+               **{k: both.get(k) for k, _, _ in SPATIOTEMPORAL}}
+        if v is not None:
+            row["target_speed_m_s"] = v
+            row["at_target"] = (not row["fell"] and row["speed_m_s"] is not None
+                                and abs(row["speed_m_s"] - v) <= SPEED_TOL)
+        walked[name] = row
+    scoring = {}
+    for v in speeds:
+        pairs = [(out / f"young-seed{s}", out / f"aged-{v}-seed{s}") for s in seeds]
+        if any(walked[y.name]["fell"] or walked[a.name]["fell"] for y, a in pairs):
+            scoring[v] = {"error": "a run fell; no robust scoring"}
+            continue
+        res = robust_trends(pairs)
+        res["target_confirmed_in_every_pair"] = TARGETS.get(v)
+        scoring[v] = res
+    from geyer_env.summary import package_versions
+
+    cmds = [" ".join(c) for _, c in sims] + ["geyer-gait compare-pairs " + " ".join(
+        f"--pair young-seed{s} aged-{v}-seed{s}" for s in seeds) for v in speeds]
+    res = {"question": __doc__.splitlines()[0], "duration_s": duration, "short": short,
+           "seeds": seeds, "speeds": speeds, "out": str(out), "commands": cmds,
+           "runs": walked, "trends": scoring, "versions": package_versions()}
+    (out / "aged_seeds.json").write_text(json.dumps(res, indent=1) + "\n")
+    (out / "aged_seeds.md").write_text(markdown(res) + "\n")
+    return res
+
+
+def _fmt(x, f: str) -> str:
+    return "–" if x is None else format(x, f)
+
+
+def markdown(res: dict) -> str:
+    """The spatio-temporal table of every run and, per speed, the robust trend table."""
+    names = list(res["runs"])
+    lines = ["| quantity | " + " | ".join(f"`{n}`" for n in names) + " |",
+             "|---" * (len(names) + 1) + "|"]
+    for k, label, f in SPATIOTEMPORAL:
+        lines.append(f"| {label} | "
+                     + " | ".join(_fmt(res["runs"][n][k], f) for n in names) + " |")
+    lines.append("| walks at its target ± 0.05 m/s | " + " | ".join(
+        "–" if "at_target" not in res["runs"][n] else
+        ("yes" if res["runs"][n]["at_target"] else "**no**") for n in names) + " |")
+    for v, sc in res["trends"].items():
+        lines += ["", f"**aged-{v}** ({len(res['seeds'])} seed pairs)", ""]
+        if "error" in sc:
+            lines.append(sc["error"])
+            continue
+        n = len(sc["pairs"])
+        lines += ["| trend | expected | confirmed in pairs | mean effect [young SD] | verdict |",
+                  "|---|---|---|---|---|"]
+        for t in sc["trends"]:
+            eff = t["mean_effect_young_sd"]
+            lines.append(f"| {t['metric']} | {t['expected']} | {t['confirmed_pairs']}/{n} | "
+                         f"{'–' if eff is None else f'{eff:+.2f}'} | {t['verdict']} |")
+        lines += ["", f"Confirmed in every pair: **{sc['confirmed_in_every_pair']}** of "
+                  f"{sc['total']} (target ≥ {sc['target_confirmed_in_every_pair']}); "
+                  f"contradicted in every pair: {sc['contradicted_in_every_pair']}; per pair: "
+                  + ", ".join(str(p["confirmed"]) for p in sc["pairs"])
+                  + f"; the first pair alone (the thesis' single-run count): "
+                  f"{sc['single_run_confirmed']}."]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    p.add_argument("--speeds", nargs="+", default=["1.3", "1.0"], choices=["1.3", "1.0"])
+    p.add_argument("--duration", type=float, default=60.0, help="walk duration [s]")
+    p.add_argument("--out", default="runs/aged_seeds")
+    p.add_argument("--reuse", action="store_true",
+                   help="keep runs in OUT of the same parameter file and duration")
+    p.add_argument("--short", action="store_true", help="10-s walks, no figures (CI)")
+    a = p.parse_args(argv)
+    res = run(a.seeds, a.speeds, a.duration, Path(a.out).resolve(), a.reuse, a.short)
+    print(markdown(res))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
