@@ -586,12 +586,13 @@ def test_the_experiments_data_files_load_as_declared() -> None:
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
                 "young-1.3-lead.toml": {"lead_leg_hip_drive"},
                 "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
+    self_selected = [REPO / "experiments" / "params" / "young-self-selected.toml"]
     files = sorted(f for f in (REPO / "experiments" / "params").glob("young-*.toml")
-                   if f not in YOUNG_SEEDS)
+                   if f not in YOUNG_SEEDS + self_selected)
     assert {f.name for f in files} == set(declared)
     reach = sorted((REPO / "experiments" / "params").glob("aged-*-reach*.toml"))
     n_aged = sum(len(f) for f in AGED_SEEDS.values())
-    assert len(reach) + len(files) + len(YOUNG_SEEDS) + n_aged == len(
+    assert len(reach) + len(files) + len(YOUNG_SEEDS) + n_aged + len(self_selected) == len(
         list((REPO / "experiments" / "params").glob("*")))
     table1 = sp.load("table1").ranges
     for f in reach:  # trend_reach.md: the metabolic aged set with Table I values, labelled
@@ -781,3 +782,24 @@ def test_aged_seeds_short_scores_the_trends_over_the_three_seed_pairs(tmp_path: 
         assert t["confirmed_pairs"] == sum(p["trends"][i]["confirmed"] for p in per_pair)
     assert sc["confirmed_in_every_pair"] == sum(t["confirmed_pairs"] == 3 for t in sc["trends"])
     assert "Confirmed in every pair" in (tmp_path / "s" / "aged_seeds.md").read_text()
+
+
+def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min() -> None:
+    """young-self-selected.toml is the study of the self-selected objective (no target speed in
+    its header, v_min 0.5 m/s) from young-1.3 on the same model; it walks 20 s without a fall
+    above v_min, at a speed of its own choosing."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+    from geyer_env.summary import summarize
+
+    f = REPO / "experiments" / "params" / "young-self-selected.toml"
+    text, p = f.read_text(), pr.load(f)
+    assert "study 'young-self-selected'" in text and "objective gait-self-selected" in text
+    assert "self-selected speed (v_min 0.5 m/s)" in text and "target speed 1.3" not in text
+    assert "starting set 'young-1.3'" in text and "best of its first" in text
+    assert p.options == pr.load("young-1.3").options
+    sim = Simulation(p, task=Task(duration=20.0, objective="gait-self-selected"))
+    res = sim.run(20.0, record=True, record_every=20)
+    speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+    assert not res.fell and speed > 0.5, (res.fall_reason, speed)
