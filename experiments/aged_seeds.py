@@ -29,6 +29,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import aged_vs_young  # noqa: E402
 import runner  # noqa: E402
 
 REPO = runner.REPO
@@ -38,15 +39,10 @@ SHORT_DURATION = 10.0  # s: enough strides after the first 3 for a mean cycle
 SPEED_TOL = 0.05  # m/s: the issue's "every aged set walks 60 s at its target +- 0.05 m/s"
 #: the issue's targets: trends confirmed in every seed pair, per aged speed
 TARGETS = {"1.3": 12, "1.0": 14}
-#: (key in metrics.json or summary.json, label, format)
-SPATIOTEMPORAL = [("speed_m_s", "speed [m/s]", ".3f"),
-                  ("cadence_steps_per_min", "cadence [steps/min]", ".1f"),
-                  ("step_length_m", "step length [m]", ".3f"),
-                  ("stance_pct", "stance [% cycle]", ".1f"),
-                  ("double_support_pct", "double support [% cycle]", ".1f"),
-                  ("trunk_lean_mean_deg", "trunk forward lean, mean [deg]", ".1f"),
-                  ("cost_of_transport_umberger_J_per_kg_m",
-                   "metabolic cost of transport, Umberger 2003 [J/(kg m)]", ".2f")]
+#: (key in metrics.json or summary.json, label, format): aged_vs_young's rows, these quantities
+SPATIOTEMPORAL = [row for row in aged_vs_young.SPATIOTEMPORAL if row[0] in (
+    "speed_m_s", "cadence_steps_per_min", "step_length_m", "stance_pct", "double_support_pct",
+    "trunk_lean_mean_deg", "cost_of_transport_umberger_J_per_kg_m")]
 
 
 def plan(seeds: list[int], speeds: list[str]) -> list[tuple[str, Path, list[str], float | None]]:
@@ -126,10 +122,6 @@ def run(seeds: list[int], speeds: list[str], duration: float, out: Path, reuse: 
     return res
 
 
-def _fmt(x, f: str) -> str:
-    return "–" if x is None else format(x, f)
-
-
 def markdown(res: dict) -> str:
     """The spatio-temporal table of every run and, per speed, the robust trend table."""
     names = list(res["runs"])
@@ -137,7 +129,7 @@ def markdown(res: dict) -> str:
              "|---" * (len(names) + 1) + "|"]
     for k, label, f in SPATIOTEMPORAL:
         lines.append(f"| {label} | "
-                     + " | ".join(_fmt(res["runs"][n][k], f) for n in names) + " |")
+                     + " | ".join(aged_vs_young._fmt(res["runs"][n][k], f) for n in names) + " |")
     lines.append("| walks at its target ± 0.05 m/s | " + " | ".join(
         "–" if "at_target" not in res["runs"][n] else
         ("yes" if res["runs"][n]["at_target"] else "**no**") for n in names) + " |")

@@ -4,31 +4,9 @@ exactly as the original (real CMA-ES studies of real walks on real SQLite storag
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import optuna
-
-REPO = Path(__file__).resolve().parent.parent
-V, DUR = 1.3, 1.0  # target speed and simulated seconds of the test studies
-
-
-def cli(*args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    return subprocess.run([sys.executable, "-m", "geyer_env.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, env=env, timeout=timeout)
-
-
-def optimize_args(study: str, sampler: str, trials: int, *extra: str) -> list[str]:
-    return ["optimize", "--study", study, "--sampler", sampler, "--trials", str(trials),
-            "--target-speed", str(V), "--duration", str(DUR), "--quiet", *extra]
-
-
-def load(cwd: Path, name: str) -> optuna.Study:
-    storage = optuna.storages.RDBStorage(f"sqlite:///{cwd / 'runs' / 'studies' / name}.db")
-    return optuna.load_study(study_name=name, storage=storage)
+from test_optimize import cli, load, optimize_args  # the optimize tests' study helpers
 
 
 def test_an_archived_study_restores_elsewhere_and_continues_as_the_original(tmp_path):
