@@ -7,7 +7,7 @@ trends does the model reproduce in every one of three optimiser seeds' young/age
 experiments/aged_seeds.md.
 
     python experiments/aged_seeds.py [--seeds 1 2 3] [--speeds 1.3 1.0] [--duration 60]
-        [--out runs/aged_seeds] [--reuse] [--short]
+        [--out runs/aged_seeds] [--reuse] [--short] [--ship]
 
 For each seed S it walks ``experiments/params/young-1.3-seedS.toml`` (run ``young-seedS``) and
 ``experiments/params/aged-V-seedS.toml`` under the aged condition (run ``aged-V-seedS``) with
@@ -16,8 +16,14 @@ trends over the pairs per speed with ``geyer-gait compare-pairs``' scoring
 (:mod:`geyer_env.analysis.robust_trends`: per trend the pairs confirming it, the mean effect
 in units of the young seeds' spread, the verdict reproduced / contradicted / noise). Writes
 OUT/aged_seeds.json (the commands, per speed the robust scoring, per run the spatio-temporal
-measures and whether an aged set walks at its target +- 0.05 m/s) and OUT/aged_seeds.md (the
-tables). ``--short`` walks 10 s without figures (CI).
+measures and whether an aged set walks at its target +- 0.05 m/s, and the representative seed)
+and OUT/aged_seeds.md (the tables). ``--short`` walks 10 s without figures (CI).
+
+The representative seed (the one whose pair ships as ``controllers/params/aged-1.3.toml`` and
+``aged-1.0.toml``) is the medoid of the seeds in the model's own gait: the seed whose young and
+aged mean hip, knee and ankle curves are closest, summed RMSE over the other seeds, to theirs.
+No human data and no ageing trend enter that choice. ``--ship`` writes that pair into
+controllers/params (the seed files' parameters under a header that says where they come from).
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import aged_vs_young  # noqa: E402
@@ -34,12 +42,15 @@ import runner  # noqa: E402
 
 REPO = runner.REPO
 PARAMS = REPO / "experiments" / "params"
+SHIPPED = REPO / "controllers" / "params"
 RECORD_HZ = 500
 SHORT_DURATION = 10.0  # s: enough strides after the first 3 for a mean cycle
 SPEED_TOL = 0.05  # m/s: the issue's "every aged set walks 60 s at its target +- 0.05 m/s"
 #: the issue's targets: trends confirmed in every seed pair, per aged speed
 TARGETS = {"1.3": 12, "1.0": 14}
 #: (key in metrics.json or summary.json, label, format): aged_vs_young's rows, these quantities
+#: the mean curves (deg) whose seed-to-seed RMSE picks the representative seed
+MEDOID_CURVES = ("hip_flexion_deg", "knee_flexion_deg", "ankle_dorsiflexion_deg")
 SPATIOTEMPORAL = [row for row in aged_vs_young.SPATIOTEMPORAL if row[0] in (
     "speed_m_s", "cadence_steps_per_min", "step_length_m", "stance_pct", "double_support_pct",
     "trunk_lean_mean_deg", "cost_of_transport_umberger_J_per_kg_m")]
@@ -112,14 +123,54 @@ def run(seeds: list[int], speeds: list[str], duration: float, out: Path, reuse: 
         scoring[v] = res
     from geyer_env.summary import package_versions
 
-    cmds = [" ".join(c) for _, c in sims] + ["geyer-gait compare-pairs " + " ".join(
+    cmds = [" ".join(runner.simulate_cmd(name, str(p), conds, duration, record_hz=RECORD_HZ))
+            for name, p, conds, _ in runs] + ["geyer-gait compare-pairs " + " ".join(
         f"--pair young-seed{s} aged-{v}-seed{s}" for s in seeds) for v in speeds]
+    fell = any(r["fell"] for r in walked.values())
     res = {"question": __doc__.splitlines()[0], "duration_s": duration, "short": short,
            "seeds": seeds, "speeds": speeds, "out": str(out), "commands": cmds,
-           "runs": walked, "trends": scoring, "versions": package_versions()}
+           "runs": walked, "trends": scoring,
+           "representative": ({"error": "a run fell; no representative seed"} if fell
+                              else representative(out, seeds, speeds)),
+           "versions": package_versions()}
     (out / "aged_seeds.json").write_text(json.dumps(res, indent=1) + "\n")
     (out / "aged_seeds.md").write_text(markdown(res) + "\n")
     return res
+
+
+def representative(out: Path, seeds: list[int], speeds: list[str]) -> dict:
+    """The medoid seed: for each seed, the sum over the other seeds, over its runs (young-seedS
+    and aged-V-seedS for every speed V) and over MEDOID_CURVES of the RMSE (deg, 0-100 % of the
+    gait cycle) between the two seeds' mean curves; the smallest sum wins (ties: lowest seed)."""
+    runs = ["young-seed{s}", *(f"aged-{v}-seed{{s}}" for v in speeds)]
+    curves = {s: [runner.mean_cycle(out / r.format(s=s), var)[1] for r in runs
+                  for var in MEDOID_CURVES] for s in seeds}
+    dist = {s: float(sum(np.sqrt(np.mean((a - b) ** 2)) for t in seeds if t != s
+                         for a, b in zip(curves[s], curves[t], strict=True))) for s in seeds}
+    best = min(seeds, key=lambda s: (dist[s], s))
+    return {"rule": "medoid: smallest summed RMSE of the mean " + ", ".join(MEDOID_CURVES)
+            + " curves to the other seeds' (young and every aged run)",
+            "summed_rmse_deg": {str(s): dist[s] for s in seeds}, "seed": best}
+
+
+def ship_header(v: str, seed: int) -> str:
+    return (f"# aged-{v}: the representative aged model at {v} m/s (issue 18 item 1), walk it "
+            f"with\n# --condition aged: a copy of experiments/params/aged-{v}-seed{seed}.toml, "
+            f"seed {seed} being the medoid\n# of the three optimiser seeds' young/aged gaits "
+            "(experiments/aged_seeds.py, no human data in\n# that choice). Its young model is "
+            f"experiments/params/young-1.3-seed{seed}.toml. The thesis' aged model\n"
+            f"# is aged-{v}-thesis. The seed file's own header follows.\n")
+
+
+def ship(seed: int, speeds: list[str]) -> list[Path]:
+    """Write controllers/params/aged-V.toml for every speed V: the representative seed's file
+    under :func:`ship_header`."""
+    out = []
+    for v in speeds:
+        dst = SHIPPED / f"aged-{v}.toml"
+        dst.write_text(ship_header(v, seed) + (PARAMS / f"aged-{v}-seed{seed}.toml").read_text())
+        out.append(dst)
+    return out
 
 
 def markdown(res: dict) -> str:
@@ -151,6 +202,11 @@ def markdown(res: dict) -> str:
                   + ", ".join(str(p["confirmed"]) for p in sc["pairs"])
                   + f"; the first pair alone (the thesis' single-run count): "
                   f"{sc['single_run_confirmed']}."]
+    rep = res.get("representative", {})
+    if "seed" in rep:
+        lines += ["", f"Representative seed ({rep['rule']}): **{rep['seed']}**; summed RMSE "
+                  + ", ".join(f"seed {s} {d:.1f} deg" for s, d in rep["summed_rmse_deg"].items())
+                  + "."]
     return "\n".join(lines)
 
 
@@ -163,9 +219,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reuse", action="store_true",
                    help="keep runs in OUT of the same parameter file and duration")
     p.add_argument("--short", action="store_true", help="10-s walks, no figures (CI)")
+    p.add_argument("--ship", action="store_true",
+                   help="write the representative seed's pair to controllers/params/aged-V.toml")
     a = p.parse_args(argv)
     res = run(a.seeds, a.speeds, a.duration, Path(a.out).resolve(), a.reuse, a.short)
     print(markdown(res))
+    if a.ship:
+        if a.short or "seed" not in res["representative"]:
+            p.error("--ship needs full-length walks in which no run fell")
+        for dst in ship(res["representative"]["seed"], a.speeds):
+            print(f"wrote {dst.relative_to(REPO)}")
     return 0
 
 

@@ -1,7 +1,14 @@
-"""The aged-versus-young study: young-1.3-thesis against aged-1.0 and aged-1.3 (thesis chapter 4).
+"""The aged-versus-young study: a young model against its aged re-adaptations at 1.0 and 1.3 m/s.
 
     python experiments/aged_vs_young.py [--duration 60] [--out runs/aged_vs_young] [--short]
-                                        [--fitness force|metabolic] [--set RUN=PARAMS ...]
+                                        [--fitness gait|force|metabolic] [--set RUN=PARAMS ...]
+
+The trio (``--fitness``): ``gait`` (default) is the predictive gait's representative seed pair
+(young ``experiments/params/young-1.3-seed1.toml``, ``aged-1.0``, ``aged-1.3``: the predictive
+objective, nine muscles, re-adapted under the aged condition; experiments/aged_seeds.md);
+``force`` is the thesis' (chapter 4: ``young-1.3-thesis``, ``aged-1.0-thesis``,
+``aged-1.3-thesis``, the thesis' speed + muscle-force fitness); ``metabolic`` the thesis' trio
+re-adapted with the Umberger effort (experiments/aged_fitness.md).
 
 Simulates the three models with ``geyer-gait simulate`` (500 Hz recording) into OUT/<name>/,
 runs ``geyer-gait analyze`` on each and ``geyer-gait compare young aged-X --json`` for both aged
@@ -24,17 +31,43 @@ import runner  # noqa: E402
 
 REPO = runner.REPO
 
-# (run name, parameter set, conditions)
+#: the representative seed's young model: the young side of the shipped aged-1.0 / aged-1.3
+#: (the medoid seed of experiments/aged_seeds.py)
+GAIT_YOUNG = "experiments/params/young-1.3-seed1.toml"
+# (run name, parameter set, conditions): the thesis' trio, the runs every variant swaps into
 MODELS = [("young", "young-1.3-thesis", []),
-          ("aged-1.0", "aged-1.0", ["aged"]),
-          ("aged-1.3", "aged-1.3", ["aged"])]
+          ("aged-1.0", "aged-1.0-thesis", ["aged"]),
+          ("aged-1.3", "aged-1.3-thesis", ["aged"])]
 AGED = ("aged-1.0", "aged-1.3")
-#: fitness variant -> the parameter sets it swaps in: "force" is the thesis' fitness (speed,
+#: fitness variant -> the parameter sets it swaps in: "gait" the predictive objective's
+#: representative seed pair (experiments/aged_seeds.md), "force" the thesis' fitness (speed,
 #: survival, muscle-force effort; the sets of experiments/aged_sets.md), "metabolic" the same
 #: with the Umberger 2003 metabolic effort for all three models (experiments/aged_fitness.md)
-VARIANTS = {"force": {},
+VARIANTS = {"gait": {"young": str(REPO / GAIT_YOUNG), "aged-1.0": "aged-1.0",
+                     "aged-1.3": "aged-1.3"},
+            "force": {},
             "metabolic": {"young": "young-1.3-metabolic", "aged-1.0": "aged-1.0-metabolic",
                           "aged-1.3": "aged-1.3-metabolic"}}
+DEFAULT_VARIANT = "gait"
+#: the self-selected speed pair (issue 18 item 3): run name -> (parameter file, conditions)
+SELF_SELECTED = {"self-selected-young": ("experiments/params/young-self-selected.toml", []),
+                 "self-selected-aged": ("experiments/params/aged-self-selected.toml", ["aged"])}
+#: the robust scoring over the three seed pairs as committed (aged_seeds.py, 60-s walks)
+SEEDS_RESULT = "experiments/aged_seeds.json"
+#: variant -> how its aged sets were re-adapted (``geyer-gait optimize`` flags: objective,
+#: effort, space, sampler), for the examples that re-adapt them again (exo_aged.py)
+ADAPTATION = {"gait": {"objective": "gait", "effort": None, "space": "local-rf-bfsh",
+                       "sampler": "cmaes"},
+              "force": {"objective": None, "effort": "force", "space": "table1", "sampler": "tpe"},
+              "metabolic": {"objective": None, "effort": "umberger", "space": "table1",
+                            "sampler": "tpe"}}
+
+
+def trio(variant: str = DEFAULT_VARIANT) -> dict[str, str]:
+    """Run name (young, aged-1.0, aged-1.3) -> parameter set of the ``variant``'s trio."""
+    if variant not in VARIANTS:
+        raise ValueError(f"trio = {variant!r} is not one of: {', '.join(VARIANTS)}")
+    return {n: VARIANTS[variant].get(n, p) for n, p, _ in MODELS}
 SHORT_DURATION = 10.0  # s: 8 s leaves too few strides after the first 3 for a mean cycle
 RECORD_HZ = 500
 
@@ -110,7 +143,7 @@ def _reusable(run_dir: Path, duration: float, params: str, conditions: list[str]
 
 def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
               short: bool = False, reuse: bool = False, verbose: bool = True,
-              sets: dict[str, str] | None = None, fitness: str = "force",
+              sets: dict[str, str] | None = None, fitness: str = DEFAULT_VARIANT,
               aged_conditions: list[str] | None = None) -> dict:
     """Simulate, analyse and compare; writes the tables into ``out``; returns the results.
 
@@ -122,6 +155,7 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
         label = "--set " + ", ".join(f"{n}={sets[n]}" for n, _, _ in MODELS)
     else:
         label = fitness + (f", with --set {', '.join(sorted(sets))}" if sets else "")
+    sets_swapped = bool(sets)
     sets = {**VARIANTS[fitness], **(sets or {})}
     if short:
         duration = min(duration, SHORT_DURATION)
@@ -163,12 +197,70 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
                     for n, _, _ in MODELS},
         "compare": {n: sorted(str(p.relative_to(out))
                               for p in (out / n / "compare_young").glob("*.png")) for n in AGED}}
+    if fitness == DEFAULT_VARIANT and not sets_swapped:
+        res["self_selected"] = self_selected_speed(out, duration, reuse, figures)
+        res["robust"] = robust_counts(out, duration, short, reuse)
     write_tables(res, out)
     if verbose:
         print(spatiotemporal_markdown(res))
         print()
         print(trends_markdown(res))
+        for extra in (robust_markdown(res), self_selected_markdown(res)):
+            if extra:
+                print()
+                print(extra)
     return res
+
+
+def self_selected_speed(out: Path, duration: float, reuse: bool = False,
+                        figures: bool = False) -> dict:
+    """Walk the young and aged self-selected sets (no target speed in their objective) and
+    report each one's speed, cadence and step length and whether the aged one walks slower:
+    a prediction, since neither optimisation was given a speed."""
+    rows = {}
+    for name, (params, conds) in SELF_SELECTED.items():
+        path = REPO / params
+        if not path.is_file():
+            return {"error": f"{params} is not shipped yet"}
+        if not (reuse and _reusable(out / name, duration, str(path), conds)):
+            runner.run(simulate_cmd(name, str(path), conds, duration), out)
+        s = json.loads((out / name / "summary.json").read_text())
+        row = {"params": params, "conditions": conds, "fell": bool(s.get("fell")),
+               "time_alive_s": s.get("time_alive_s")}
+        if not row["fell"]:
+            runner.run(["geyer-gait", "analyze", name, *([] if figures else ["--no-figures"])],
+                       out)
+            m = json.loads((out / name / "metrics.json").read_text())
+            row.update({k: m.get(k) for k in ("speed_m_s", "cadence_steps_per_min",
+                                              "step_length_m", "double_support_pct")})
+            row["cost_of_transport_umberger_J_per_kg_m"] = s.get(
+                "cost_of_transport_umberger_J_per_kg_m")
+        rows[name] = row
+    y, a = rows["self-selected-young"], rows["self-selected-aged"]
+    walked = not (y["fell"] or a["fell"])
+    return {"runs": rows, "aged_slower": (a["speed_m_s"] < y["speed_m_s"]) if walked else None,
+            "speed_ratio": (a["speed_m_s"] / y["speed_m_s"]) if walked else None}
+
+
+def robust_counts(out: Path, duration: float, short: bool, reuse: bool) -> dict:
+    """The trends over the three seed pairs (aged_seeds.py): re-walked into OUT/seeds for a
+    full-length study (runs already there are reused with ``reuse``), read from the committed
+    SEEDS_RESULT in short mode (ten seconds of nine walks would score noise)."""
+    import aged_seeds
+
+    if short:
+        res = json.loads((REPO / SEEDS_RESULT).read_text())
+        source = f"{SEEDS_RESULT} (committed, {res['duration_s']:g}-s walks)"
+    else:
+        res = aged_seeds.run([1, 2, 3], ["1.3", "1.0"], duration, out / "seeds", reuse, False)
+        source = f"{out / 'seeds'} ({duration:g}-s walks)"
+    keys = ("confirmed_in_every_pair", "contradicted_in_every_pair", "single_run_confirmed",
+            "total", "target_confirmed_in_every_pair")
+    return {"source": source, "representative": res.get("representative"),
+            "per_speed": {v: {**{k: sc.get(k) for k in keys},
+                              "per_pair": [p["confirmed"] for p in sc.get("pairs", [])],
+                              "trends": sc.get("trends", [])}
+                          for v, sc in res["trends"].items()}}
 
 
 def trend_rows(compares: dict) -> list[dict]:
@@ -229,6 +321,46 @@ def trends_markdown(res: dict) -> str:
     return "\n".join(lines)
 
 
+def robust_markdown(res: dict) -> str:
+    """The headline counts over the three seed pairs, beside the single pair's."""
+    rob = res.get("robust")
+    if not rob:
+        return ""
+    lines = ["| aged speed | confirmed in every pair | contradicted in every pair | per pair "
+             "| first pair alone | target |", "|---|---|---|---|---|---|"]
+    for v, r in rob["per_speed"].items():
+        lines.append(f"| {v} m/s | **{r['confirmed_in_every_pair']}**/{r['total']} | "
+                     f"{r['contradicted_in_every_pair']} | "
+                     + ", ".join(str(c) for c in r["per_pair"])
+                     + f" | {r['single_run_confirmed']} | "
+                     f"≥ {r['target_confirmed_in_every_pair']} |")
+    rep = rob.get("representative") or {}
+    lines += ["", f"Three seed pairs, from {rob['source']}"
+              + (f"; representative (medoid) seed {rep['seed']}." if "seed" in rep else ".")]
+    return "\n".join(lines)
+
+
+def self_selected_markdown(res: dict) -> str:
+    ss = res.get("self_selected")
+    if not ss:
+        return ""
+    if "error" in ss:
+        return f"Self-selected speed: {ss['error']}."
+    lines = ["| self-selected | speed [m/s] | cadence [steps/min] | step length [m] |",
+             "|---|---|---|---|"]
+    for n, r in ss["runs"].items():
+        if r["fell"]:
+            lines.append(f"| {n} | fell at {r['time_alive_s']:.1f} s | – | – |")
+        else:
+            lines.append(f"| {n} | {r['speed_m_s']:.3f} | {r['cadence_steps_per_min']:.1f} | "
+                         f"{r['step_length_m']:.3f} |")
+    if ss["aged_slower"] is not None:
+        lines += ["", f"The aged model chooses a {'slower' if ss['aged_slower'] else 'faster'} "
+                  f"speed than the young one ({ss['speed_ratio']:.2f} times; older adults: "
+                  "slower)."]
+    return "\n".join(lines)
+
+
 def write_tables(res: dict, out: Path) -> None:
     names = [n for n, _, _ in MODELS]
     with (out / "spatiotemporal.csv").open("w", newline="") as f:
@@ -245,18 +377,22 @@ def write_tables(res: dict, out: Path) -> None:
             w.writerow([r[k] for k in keys])
     (out / "spatiotemporal.md").write_text(spatiotemporal_markdown(res) + "\n")
     (out / "trends.md").write_text(trends_markdown(res) + "\n")
+    for name, text in (("robust.md", robust_markdown(res)),
+                       ("self_selected.md", self_selected_markdown(res))):
+        if text:
+            (out / name).write_text(text + "\n")
     (out / "study.json").write_text(json.dumps(res, indent=2) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=60.0, help="walk duration [s] (default 60)")
-    p.add_argument("--fitness", choices=tuple(VARIANTS), default="force",
-                   help="which re-adapted trio: the thesis' force effort (default) or the "
-                        "metabolic (Umberger) one")
+    p.add_argument("--fitness", choices=tuple(VARIANTS), default=DEFAULT_VARIANT,
+                   help="which trio: the predictive gait's representative seed pair (gait, "
+                        "default), the thesis' force fitness (force) or its metabolic variant")
     p.add_argument("--out", default=None,
-                   help="output folder (default runs/aged_vs_young, -metabolic appended for "
-                        "--fitness metabolic)")
+                   help="output folder (default runs/aged_vs_young, -force or -metabolic "
+                        "appended for those trios)")
     p.add_argument("--short", action="store_true",
                    help=f"{SHORT_DURATION:g} s walks, no figures (CI)")
     p.add_argument("--reuse", action="store_true",
@@ -277,7 +413,8 @@ def main(argv: list[str] | None = None) -> int:
         models(sets)
     except ValueError as e:
         p.error(str(e))
-    out = a.out or "runs/aged_vs_young" + ("" if a.fitness == "force" else f"-{a.fitness}")
+    out = a.out or "runs/aged_vs_young" + ("" if a.fitness == DEFAULT_VARIANT
+                                           else f"-{a.fitness}")
     run_study(a.duration, out, short=a.short, reuse=a.reuse, sets=sets, fitness=a.fitness)
     return 0
 

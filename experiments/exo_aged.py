@@ -1,18 +1,19 @@
 """Example: how an ankle exoskeleton changes the aged models' speed and metabolic cost of transport.
 
-    python experiments/exo_aged.py [--duration 30] [--out runs/exo_aged]
-                                   [--figure experiments/exo_aged.png] [--adapt-trials N]
-                                   [--adapt-effort force|umberger|wang]
+    python experiments/exo_aged.py [--trio gait|force|metabolic] [--duration 30]
+                                   [--out runs/exo_aged] [--figure experiments/exo_aged.png]
+                                   [--adapt-trials N] [--adapt-effort force|umberger|wang]
                                    [--adapt-sampler tpe|cmaes] [--short] [--replot]
 
-Walks ``aged-1.0`` and ``aged-1.3`` under the ``aged`` condition with the shipped bilateral
-``exo-ankle`` profile scaled to peak torques 0-30 N m (condition files written into
-OUT/conditions/; 0 N m is the model without the device), and ``young-1.3-thesis`` healthy as the
-reference. The reflexes are those adapted without the device (a first-time user, no
-re-adaptation). With ``--adapt-trials N`` each aged set is also re-adapted with the optimiser
-(``geyer-gait optimize --condition aged --condition <30 N m exo>``, its own target speed and
-fitness) and, as the control that separates the device from the extra optimisation, re-adapted
-the same way without the device.
+Walks the trio's two aged sets (``--trio``, aged_vs_young.py's: ``gait``, the default, is
+``aged-1.0`` / ``aged-1.3`` on the predictive gait; ``force`` the thesis' ``aged-*-thesis``)
+under the ``aged`` condition with the shipped bilateral ``exo-ankle`` profile scaled to peak
+torques 0-30 N m (condition files written into OUT/conditions/; 0 N m is the model without the
+device), and the trio's young set healthy as the reference. The reflexes are those adapted
+without the device (a first-time user, no re-adaptation). With ``--adapt-trials N`` each aged
+set is also re-adapted with the optimiser (``geyer-gait optimize --condition aged --condition
+<30 N m exo>``, its own target speed, objective, space and sampler) and, as the control that
+separates the device from the extra optimisation, re-adapted the same way without the device.
 Prints and writes (OUT/exo_aged.md, OUT/exo_aged.json) speed, cadence, step length, metabolic
 cost of transport (Umberger 2003, Wang 2012), device mean power and work per stride; draws one
 figure: speed, CoT and device power against peak torque, and the mean ankle torque of human and
@@ -30,6 +31,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import aged_vs_young  # noqa: E402
 from runner import (  # noqa: E402
     GAIT_COLUMNS,
     example_arguments,
@@ -42,13 +44,12 @@ from runner import (  # noqa: E402
     simulate_cmd,
 )
 
-MODELS = ("aged-1.0", "aged-1.3")
-YOUNG = "young-1.3-thesis"
+AGED_RUNS = aged_vs_young.AGED  # the trio's aged runs, each walked at its own target speed
 PEAK_TORQUES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)  # N m; the shipped profile has 30
 SHORT_DURATION = 10.0
 SHORT_TORQUES = (0.0, 10.0)
 ADAPT_TORQUE = 30.0  # N m: the exo the reflexes are re-adapted to with --adapt-trials
-TARGET_SPEED = {"aged-1.0": "1.0", "aged-1.3": "1.3"}  # m/s, the aged sets' own targets
+TARGET_SPEED = {"aged-1.0": "1.0", "aged-1.3": "1.3"}  # m/s, the aged runs' own targets
 #: the shipped exo-ankle profile's timing (percent of the stride from heel strike)
 PROFILE = {"peak_time_pct": 48.0, "rise_pct": 20.0, "fall_pct": 7.0, "initial_stride_s": 1.15}
 
@@ -59,6 +60,11 @@ COLUMNS = [*GAIT_COLUMNS,
            ("device_work_per_stride_J", "device net work per stride, one leg [J]", ".1f")]
 
 
+def set_label(params: str) -> str:
+    """A parameter set's short name: a shipped set's name, a TOML file's stem."""
+    return Path(params).stem if params.endswith(".toml") else params
+
+
 def exo_condition(peak: float) -> str:
     """The shipped exo-ankle condition with ``peak_torque_Nm`` = peak, as TOML."""
     body = "".join(f"{k} = {v!r}\n" for k, v in PROFILE.items())
@@ -66,37 +72,40 @@ def exo_condition(peak: float) -> str:
             f'[exo]\njoint = "ankle"\nside = "both"\npeak_torque_Nm = {peak!r}\n{body}')
 
 
-def runs(duration: float, torques: tuple[float, ...], out: Path) -> list[dict]:
+def runs(duration: float, torques: tuple[float, ...], out: Path, trio: dict[str, str]
+         ) -> list[dict]:
+    """The young run and every aged run of ``trio`` (run name -> set) at every peak torque."""
     cond_dir = out / "conditions"
     cond_dir.mkdir(parents=True, exist_ok=True)
-    rows = [{"name": "young", "params": YOUNG, "conditions": [], "peak_torque_Nm": None}]
-    for model in MODELS:
+    rows = [{"name": "young", "params": trio["young"], "conditions": [],
+             "peak_torque_Nm": None}]
+    for model in (trio[n] for n in AGED_RUNS):
         for peak in torques:
             conds = ["aged"]
             if peak > 0:
                 path = cond_dir / f"exo-ankle-{peak:g}Nm.toml"
                 path.write_text(exo_condition(peak))
                 conds.append(str(path))
-            rows.append({"name": f"{model}-exo{peak:g}", "params": model, "conditions": conds,
-                         "peak_torque_Nm": peak})
+            rows.append({"name": f"{set_label(model)}-exo{peak:g}", "params": model,
+                         "conditions": conds, "peak_torque_Nm": peak})
     for r in rows:
         r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
     return rows
 
 
-def adapt(model: str, peak: float, trials: int, out: Path, effort: str = "force",
-          sampler: str = "tpe") -> dict:
-    """Re-adapt ``model``'s reflexes under ``aged`` (+ the exo at ``peak`` N m if > 0) with the
-    fitness it was found with (its target speed, seed 1, 20-s trials), ``effort`` (default the
-    force sum it was found with) and ``sampler`` (default TPE, as it was found; CMA-ES searches
-    around the set); the 0 N m run is the control: the same extra optimisation without the
-    device."""
+def adapt(aged_run: str, model: str, peak: float, trials: int, out: Path, how: dict) -> dict:
+    """Re-adapt ``model``'s reflexes (the trio's aged run ``aged_run``) under ``aged`` (+ the exo at
+    ``peak`` N m if > 0) with the fitness it was found with (its target speed, seed 1, 20-s
+    trials) and ``how``: the ``geyer-gait optimize`` objective, effort, space and sampler
+    (aged_vs_young.ADAPTATION, as the set was found, or changed on the command line); the
+    0 N m run is the control: the same extra optimisation without the device."""
     conds = ["aged"] + ([str(out / "conditions" / f"exo-ankle-{peak:g}Nm.toml")] if peak else [])
-    name = f"{model}-exo{peak:g}-adapted"
+    name = f"{set_label(model)}-exo{peak:g}-adapted"
     toml = out / f"{name}.toml"
-    cmd = optimize_cmd(name, out / "studies" / f"{name}.db", sampler=sampler, trials=trials,
-                       target_speed=TARGET_SPEED[model], trial_duration=20.0, seed=1,
-                       params=model, conditions=conds, effort=effort, export=toml)
+    cmd = optimize_cmd(name, out / "studies" / f"{name}.db", sampler=how["sampler"],
+                       trials=trials, target_speed=TARGET_SPEED[aged_run], trial_duration=20.0,
+                       seed=1, params=model, conditions=conds, effort=how["effort"],
+                       export=toml, space=how["space"], objective=how["objective"])
     (out / "studies").mkdir(parents=True, exist_ok=True)
     run(cmd, out)
     return {"name": name, "params": str(toml), "conditions": conds, "peak_torque_Nm": peak,
@@ -160,22 +169,26 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     young = rows[0]
+    models = list(dict.fromkeys(r["params"] for r in rows[1:] if not r.get("adapted_from")))
+    label = {m: set_label(m) for m in models}
     fig, axes = plt.subplots(1, 4, figsize=(16, 4), constrained_layout=True)
-    for model, c in zip(MODELS, ("C0", "C1"), strict=True):
+    for model, c in zip(models, ("C0", "C1"), strict=True):
         rs = [r for r in rows if r["params"] == model and not r.get("adapted_from")]
         t = [r["peak_torque_Nm"] for r in rs]
         for ax, key in zip(axes[:3], ("speed_m_s", "cot_umberger", "device_mean_power_W"),
                            strict=True):
             y = [_value(r, key) for r in rs]
-            ax.plot(t, y, "o-", color=c, label=model)
+            ax.plot(t, y, "o-", color=c, label=label[model])
             fell = [r["peak_torque_Nm"] for r in rs if r["fell"]]
             ax.plot(fell, [0.03] * len(fell), "x", color=c, ms=9,
                     transform=ax.get_xaxis_transform())
             for r in (r for r in rows if r.get("adapted_from") == model and not r["fell"]):
                 ax.plot([r["peak_torque_Nm"]], [_value(r, key)], "*", color=c, ms=13,
-                        mec="k", label=f"{model} re-adapted" if r["peak_torque_Nm"] else None)
-    axes[0].axhline(young["speed_m_s"], color="k", ls="--", lw=1, label=f"{YOUNG} (healthy)")
-    axes[1].axhline(young["cot_umberger"], color="k", ls="--", lw=1, label=f"{YOUNG} (healthy)")
+                        mec="k",
+                        label=f"{label[model]} re-adapted" if r["peak_torque_Nm"] else None)
+    ylab = f"{set_label(young['params'])} (healthy)"
+    axes[0].axhline(young["speed_m_s"], color="k", ls="--", lw=1, label=ylab)
+    axes[1].axhline(young["cot_umberger"], color="k", ls="--", lw=1, label=ylab)
     for ax, lab in zip(axes[:3], ("speed [m/s]", "metabolic CoT, Umberger [J/(kg m)]",
                                   "device mean power, both legs [W]"), strict=True):
         ax.set_xlabel("exo peak torque [N m]")
@@ -185,17 +198,18 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
     ax = axes[3]
     peak = max(r["peak_torque_Nm"] for r in rows[1:])
     device_drawn = False
-    for model, c in zip(MODELS, ("C0", "C1"), strict=True):
+    for model, c in zip(models, ("C0", "C1"), strict=True):
         for r in rows:
             if (r["params"] == model and r["peak_torque_Nm"] in (0.0, peak) and not r["fell"]
                     and not r.get("adapted_from")):
                 pct, m, _ = mean_cycle(out / r["name"], "ankle_plantarflexion_moment_Nm")
                 ls = "-" if r["peak_torque_Nm"] == 0 else "--"
                 ax.plot(pct, m, color=c, ls=ls,
-                        label=f"{model}, muscles, exo {r['peak_torque_Nm']:g} N m")
+                        label=f"{label[model]}, muscles, exo {r['peak_torque_Nm']:g} N m")
                 if r["peak_torque_Nm"] > 0 and not device_drawn:
                     ph, tau = exo_torque_by_phase(out / r["name"])
-                    ax.plot(ph, tau, color="k", ls=":", label=f"device torque ({model}, right)")
+                    ax.plot(ph, tau, color="k", ls=":",
+                            label=f"device torque ({label[model]}, right)")
                     device_drawn = True
     ax.set_xlabel("gait cycle [%]")
     ax.set_ylabel("ankle plantarflexion moment [N m]")
@@ -207,14 +221,18 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     p = example_arguments(__doc__, "exo_aged", f"{SHORT_DURATION:g} s walks, two torques (CI)")
+    p.add_argument("--trio", choices=tuple(aged_vs_young.VARIANTS),
+                   default=aged_vs_young.DEFAULT_VARIANT,
+                   help="whose young and aged sets (aged_vs_young.py's trios; default "
+                        f"{aged_vs_young.DEFAULT_VARIANT}: the predictive gait's pair)")
     p.add_argument("--adapt-trials", type=int, default=0,
                    help="also re-adapt each aged set's reflexes to the exo (30 N m) and, as the "
                         "control, without it, with this many optimiser trials (default 0: no)")
-    p.add_argument("--adapt-effort", choices=("force", "umberger", "wang"), default="force",
-                   help="effort term of the re-adaptation (default force, the aged sets' own)")
-    p.add_argument("--adapt-sampler", choices=("tpe", "cmaes"), default="tpe",
-                   help="sampler of the re-adaptation (default tpe, as the aged sets were "
-                        "found; cmaes searches around the set)")
+    p.add_argument("--adapt-effort", choices=("force", "umberger", "wang"), default=None,
+                   help="effort term of the re-adaptation (default: the trio's own)")
+    p.add_argument("--adapt-sampler", choices=("tpe", "cmaes"), default=None,
+                   help="sampler of the re-adaptation (default: the one the trio's aged sets "
+                        "were found with; cmaes searches around the set)")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
@@ -226,12 +244,18 @@ def main(argv: list[str] | None = None) -> int:
         rows = read_json(out / "exo_aged.json")["runs"]
         print(f"figure: {figure(rows, out, Path(a.figure) if a.figure else out / 'exo_aged.png')}")
         return 0
-    rows = runs(duration, SHORT_TORQUES if a.short else PEAK_TORQUES, out)
+    trio = aged_vs_young.trio(a.trio)
+    how = dict(aged_vs_young.ADAPTATION[a.trio])
+    if a.adapt_effort:
+        how["effort"] = a.adapt_effort
+    if a.adapt_sampler:
+        how["sampler"] = a.adapt_sampler
+    rows = runs(duration, SHORT_TORQUES if a.short else PEAK_TORQUES, out, trio)
     if a.adapt_trials:
         peak = max(SHORT_TORQUES) if a.short else ADAPT_TORQUE
-        for model in MODELS:
+        for aged_run in AGED_RUNS:
             for p_ in (0.0, peak):
-                r = adapt(model, p_, a.adapt_trials, out, a.adapt_effort, a.adapt_sampler)
+                r = adapt(aged_run, trio[aged_run], p_, a.adapt_trials, out, how)
                 r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
                 rows.append(r)
     for r in rows:
@@ -240,9 +264,9 @@ def main(argv: list[str] | None = None) -> int:
     fig = figure(rows, out, Path(a.figure) if a.figure else out / "exo_aged.png")
     md = markdown_table(rows, COLUMNS)
     (out / "exo_aged.md").write_text(md + "\n")
-    res = {"duration_s": duration, "short": a.short, "figure": str(fig), "profile": PROFILE,
-           "adapt_trials": a.adapt_trials, "adapt_effort": a.adapt_effort,
-           "adapt_sampler": a.adapt_sampler,
+    res = {"trio": a.trio, "sets": trio, "duration_s": duration, "short": a.short,
+           "figure": str(fig), "profile": PROFILE, "adapt_trials": a.adapt_trials,
+           "adaptation": how, "adapt_effort": how["effort"], "adapt_sampler": how["sampler"],
            "runs": [{**r, "command": " ".join(r["command"]),
                      **({"optimize_command": " ".join(r["optimize_command"])}
                         if "optimize_command" in r else {})} for r in rows]}

@@ -10,7 +10,7 @@ over the stride (centres 10, 25, ..., 85 %, width 8 %), clipped to [0, 1] and sc
 device's declared peak (30 N m), the same for both legs. CMA-ES (the ``cmaes`` package) tunes
 the six weights from zero (no assistance) to minimise the cost of transport (Umberger 2003
 metabolic energy over the distance walked after the first ``--settle`` seconds; a fall scores
-the distance it lost). The walker is ``aged-1.3`` with the ``aged`` condition and the
+the distance it lost). The walker is ``aged-1.3-thesis`` with the ``aged`` condition and the
 ``exo-ankle`` device, one env step = 10 physics steps (5 ms).
 
     python experiments/exo_rl.py [--generations 12] [--popsize 8] [--episode 10] [--seed 1]
@@ -35,7 +35,7 @@ from geyer_env.summary import package_versions
 
 CENTRES = np.arange(10.0, 90.0, 15.0)  # % stride
 WIDTH = 8.0                            # % stride
-PARAMS, CONDITIONS = "aged-1.3", ("aged", "exo-ankle")
+PARAMS, CONDITIONS = "aged-1.3-thesis", ("aged", "exo-ankle")
 FRAME_SKIP = 10
 
 

@@ -67,18 +67,23 @@ def simulate_cmd(out: str, params: str, conditions: list[str], duration: float,
 
 def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target_speed: str,
                  trial_duration: float, seed: int, params: str, conditions: list[str],
-                 effort: str, export: Path, gait_measures: dict | None = None,
-                 space: str = "table1") -> list[str]:
+                 effort: str | None, export: Path, gait_measures: dict | None = None,
+                 space: str = "table1", objective: str | None = None) -> list[str]:
     """``geyer-gait optimize`` as the experiments run it: one worker (reproducible from the
     seed), the ``space`` (default the Table I space), a SQLite file ``storage``, the best set
-    exported to ``export``.
+    exported to ``export``; ``objective`` and ``effort`` None: the command's defaults (the
+    thesis' objective; the objective's effort).
     ``gait_measures``: {flag: value} of the fitness' optional gait measures, e.g.
     {"--limit-penalty": 2.0}."""
     cmd = ["geyer-gait", "optimize", "--study", study, "--storage", f"sqlite:///{storage}",
            "--sampler", sampler, "--trials", str(trials), "--workers", "1",
            "--target-speed", target_speed, "--duration", f"{trial_duration:g}",
-           "--seed", str(seed), "--params", params, "--space", space, "--effort", effort,
+           "--seed", str(seed), "--params", params, "--space", space,
            "--export", str(export), "--quiet"]
+    if objective is not None:
+        cmd += ["--objective", objective]
+    if effort is not None:
+        cmd += ["--effort", effort]
     for c in conditions:
         cmd += ["--condition", c]
     for flag, value in (gait_measures or {}).items():

@@ -1,9 +1,10 @@
 """Example: plantarflexor spasticity against healthy gait (thesis section 5.3.2, SCONE-style).
 
-    python experiments/spasticity.py [--duration 30] [--out runs/spasticity]
+    python experiments/spasticity.py [--params young-1.3] [--duration 30] [--out runs/spasticity]
                                      [--figure experiments/spasticity.png] [--short]
 
-Walks ``young-1.3-thesis`` healthy, with the shipped ``spastic-plantarflexors`` condition (three
+Walks ``--params`` (default ``young-1.3``, the predictive young gait; ``young-1.3-thesis`` is
+the thesis' set) healthy, with the shipped ``spastic-plantarflexors`` condition (three
 seeds of its random stimulation factor), with the unilateral ``hemiparetic-r`` condition, and over a
 severity sweep of the stretch-velocity hyper-reflex gain (condition files written into
 OUT/conditions/, the shipped condition with only ``velocity_gain`` changed). Each run is
@@ -34,7 +35,7 @@ from runner import (  # noqa: E402
     simulate_cmd,
 )
 
-PARAMS = "young-1.3-thesis"
+PARAMS = "young-1.3"  # the default set: the predictive young gait
 SPASTIC = "spastic-plantarflexors"
 SEEDS = (0, 1, 2)
 VELOCITY_GAINS = (0.0, 0.1, 0.2, 0.4, 0.8)  # per l_opt/s; the shipped condition has 0.1
@@ -59,9 +60,9 @@ def spastic_condition(gain: float) -> str:
             "velocity_threshold = 0.1\ndelay_ms = 20.0\n")
 
 
-def runs(duration: float, gains: tuple[float, ...], seeds: tuple[int, ...], out: Path
-         ) -> list[dict]:
-    """The runs of the example: name, folder, conditions, seed and group."""
+def runs(duration: float, gains: tuple[float, ...], seeds: tuple[int, ...], out: Path,
+         params: str = PARAMS) -> list[dict]:
+    """The runs of the example, all of ``params``: name, folder, conditions, seed and group."""
     cond_dir = out / "conditions"
     cond_dir.mkdir(parents=True, exist_ok=True)
     rows = [{"name": "healthy", "conditions": [], "seed": 0, "group": "main"}]
@@ -75,7 +76,7 @@ def runs(duration: float, gains: tuple[float, ...], seeds: tuple[int, ...], out:
         rows.append({"name": f"gain-{g:g}", "conditions": [str(path)], "seed": 0,
                      "group": "sweep", "velocity_gain": g})
     for r in rows:
-        r["command"] = simulate_cmd(r["name"], PARAMS, r["conditions"], duration, seed=r["seed"])
+        r["command"] = simulate_cmd(r["name"], params, r["conditions"], duration, seed=r["seed"])
     return rows
 
 
@@ -107,13 +108,16 @@ def measure(run_dir: Path) -> dict:
     return row
 
 
-def figure(rows: list[dict], out: Path, path: Path) -> Path:
+def figure(rows: list[dict], out: Path, path: Path, params: str = PARAMS) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     by = {r["name"]: r for r in rows}
+
+    def analysed(name: str) -> bool:  # walked and analysed: it has mean cycles to draw
+        return not by[name]["fell"] and "analysis_error" not in by[name]
     fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     panels = [("ankle_dorsiflexion_deg", "ankle dorsiflexion [deg]"),
               ("stim_SOL", "SOL stimulation"), ("stim_GAS", "GAS stimulation"),
@@ -121,24 +125,27 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
     styles = [("healthy", "healthy", "k"), ("spastic-seed0", f"{SPASTIC} (seed 0)", "C3")]
     for ax, (var, label) in zip(axes.flat[:4], panels, strict=True):
         for name, lab, c in styles:
-            if "analysis_error" in by[name]:
+            if not analysed(name):
                 continue
             pct, m, sd = mean_cycle(out / name, var)
             ax.plot(pct, m, color=c, label=lab)
             ax.fill_between(pct, m - sd, m + sd, color=c, alpha=0.2, lw=0)
-        ax.axvline(by["healthy"].get("stance_pct", 60), color="0.6", ls=":", lw=1)
+        ax.axvline(by["healthy"].get("stance_pct") or 60, color="0.6", ls=":", lw=1)
         ax.set_xlabel("gait cycle [%]")
         ax.set_ylabel(label)
     axes.flat[0].legend(frameon=False, fontsize=8)
     ax = axes.flat[4]
     hemi = out / "hemiparetic-r"
-    if "analysis_error" not in by["hemiparetic-r"]:
+    if analysed("hemiparetic-r") and analysed("healthy"):
         for side, c, lab in (("r", "C3", "right (affected)"), ("l", "C0", "left")):
             pct, m, _ = mean_cycle(hemi, "ankle_dorsiflexion_deg", side)
             ax.plot(pct, m, color=c, label=f"hemiparetic-r, {lab}")
         pct, m, _ = mean_cycle(out / "healthy", "ankle_dorsiflexion_deg")
         ax.plot(pct, m, color="k", ls="--", lw=1, label="healthy")
         ax.legend(frameon=False, fontsize=8)
+    elif by["hemiparetic-r"]["fell"]:
+        ax.text(0.5, 0.5, f"hemiparetic-r fell at {by['hemiparetic-r']['time_alive_s']:.1f} s",
+                transform=ax.transAxes, ha="center", color="C3")
     ax.set_xlabel("gait cycle [%]")
     ax.set_ylabel("ankle dorsiflexion [deg]")
     ax = axes.flat[5]
@@ -158,32 +165,37 @@ def figure(rows: list[dict], out: Path, path: Path) -> Path:
     ax2 = ax.twinx()
     ax2.plot(g, [r["ankle_peak_dorsiflexion_stance_deg"] for r in walked], "s--", color="C3")
     ax2.set_ylabel("peak stance dorsiflexion [deg]", color="C3")
-    fig.suptitle(f"{PARAMS}: plantarflexor spasticity vs healthy (reflexes not re-adapted)")
+    name = Path(params).stem if params.endswith(".toml") else params
+    fig.suptitle(f"{name}: plantarflexor spasticity vs healthy (reflexes not re-adapted)")
     return save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:
     p = example_arguments(__doc__, "spasticity",
                           f"{SHORT_DURATION:g} s walks, two seeds, two sweep points (CI)")
+    p.add_argument("--params", default=PARAMS,
+                   help=f"the parameter set (name or TOML file; default {PARAMS})")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
     duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
+    if Path(a.params).is_file():  # the runs are simulated inside OUT
+        a.params = str(Path(a.params).resolve())
     out = Path(a.out).resolve()
     if a.replot:  # the figure again from OUT/spasticity.json and the runs in OUT
-        rows = read_json(out / "spasticity.json")["runs"]
+        res = read_json(out / "spasticity.json")
         path = Path(a.figure) if a.figure else out / "spasticity.png"
-        print(f"figure: {figure(rows, out, path)}")
+        print(f"figure: {figure(res['runs'], out, path, res['params'])}")
         return 0
     rows = runs(duration, SHORT_GAINS if a.short else VELOCITY_GAINS,
-                SHORT_SEEDS if a.short else SEEDS, out)
+                SHORT_SEEDS if a.short else SEEDS, out, a.params)
     for r in rows:
         run(r["command"], out)
         r.update(measure(out / r["name"]))
-    fig = figure(rows, out, Path(a.figure) if a.figure else out / "spasticity.png")
+    fig = figure(rows, out, Path(a.figure) if a.figure else out / "spasticity.png", a.params)
     md = markdown_table(rows, COLUMNS)
     (out / "spasticity.md").write_text(md + "\n")
-    res = {"params": PARAMS, "duration_s": duration, "short": a.short, "figure": str(fig),
+    res = {"params": a.params, "duration_s": duration, "short": a.short, "figure": str(fig),
            "runs": [{**r, "command": " ".join(r["command"])} for r in rows]}
     (out / "spasticity.json").write_text(json.dumps(res, indent=2) + "\n")
     print(md)

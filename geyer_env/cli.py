@@ -124,6 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--budget", type=int, default=None, metavar="N",
                    help="with --export: the best of the study's first N trials (compare studies "
                         "at the same number of evaluations)")
+    r.add_argument("--walk-check", type=float, default=None, metavar="S",
+                   help="with --export: the best trial whose set walks S seconds under the "
+                        "study's conditions without falling (trials are walked best first; "
+                        "those that fell are named in the header)")
     a = sub.add_parser("study-archive", help="write a study to a JSON-lines archive that "
                        "study-restore turns back into a resumable study (for version control "
                        "or another machine)")
@@ -299,6 +303,8 @@ def cmd_study_report(args: argparse.Namespace) -> int:
 
     if args.budget is not None and args.export is None:
         raise ConfigError("--budget applies to --export only")
+    if args.walk_check is not None and args.export is None:
+        raise ConfigError("--walk-check applies to --export only")
     if args.export is not None:  # first: a bad --budget is refused before anything is written
         import optuna
 
@@ -306,7 +312,7 @@ def cmd_study_report(args: argparse.Namespace) -> int:
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         path = export_best(load_existing(args.study, args.storage), args.export,
-                           budget=args.budget)
+                           budget=args.budget, walk_s=args.walk_check)
         print(f"best parameters written to {path}")
     out = write_report(args.study, storage=args.storage, out=args.out)
     print(f"report of study {args.study} in {out}")

@@ -74,11 +74,14 @@ def test_spasticity_example_short(tmp_path: Path) -> None:
 
 
 def test_exo_aged_example_short(tmp_path: Path) -> None:
+    """The thesis' trio: its aged sets push off at the time the shipped profile assumes."""
     out = tmp_path / "exo"
-    r = run("exo_aged.py", "--short", "--out", str(out), cwd=tmp_path)
+    r = run("exo_aged.py", "--trio", "force", "--short", "--out", str(out), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "exo_aged.json").read_text())
-    rows = {row["name"]: row for row in res["runs"]}
+    assert res["sets"] == {"young": "young-1.3-thesis", "aged-1.0": "aged-1.0-thesis",
+                           "aged-1.3": "aged-1.3-thesis"}
+    rows = {row["name"].replace("-thesis", ""): row for row in res["runs"]}
     assert not rows["young"]["fell"]
     for model in ("aged-1.0", "aged-1.3"):
         bare, exo = rows[f"{model}-exo0"], rows[f"{model}-exo10"]
@@ -89,10 +92,10 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
     sys.path.insert(0, str(REPO / "experiments"))
     from exo_aged import exo_torque_by_phase
 
-    phase, tau = exo_torque_by_phase(out / "aged-1.3-exo10")
+    phase, tau = exo_torque_by_phase(out / "aged-1.3-thesis-exo10")
     assert 47.0 <= phase[int(np.nanargmax(tau))] <= 49.0
     assert abs(float(np.nanmax(tau)) - 10.0) < 0.5 and abs(float(np.nanmean(tau[70:]))) < 1e-9
-    assert "| aged-1.3-exo10 |" in r.stdout and _png_has_ink(out / "exo_aged.png")
+    assert "| aged-1.3-thesis-exo10 |" in r.stdout and _png_has_ink(out / "exo_aged.png")
     again = run("exo_aged.py", "--out", str(out), "--replot", "--figure",
                 str(tmp_path / "again.png"), cwd=tmp_path)
     assert again.returncode == 0, again.stderr
@@ -586,7 +589,8 @@ def test_the_experiments_data_files_load_as_declared() -> None:
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
                 "young-1.3-lead.toml": {"lead_leg_hip_drive"},
                 "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
-    self_selected = [REPO / "experiments" / "params" / "young-self-selected.toml"]
+    self_selected = [REPO / "experiments" / "params" / f"{a}-self-selected.toml"
+                     for a in ("young", "aged")]
     files = sorted(f for f in (REPO / "experiments" / "params").glob("young-*.toml")
                    if f not in YOUNG_SEEDS + self_selected)
     assert {f.name for f in files} == set(declared)
@@ -803,3 +807,48 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
     res = sim.run(20.0, record=True, record_every=20)
     speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
     assert not res.fell and speed > 0.5, (res.fall_reason, speed)
+
+
+def test_the_self_selected_aged_set_is_the_young_one_re_adapted_and_walks_60s() -> None:
+    """aged-self-selected.toml is the self-selected study re-adapted under the aged condition
+    from young-self-selected (same objective, model and space, no target speed); exported with
+    the walk check, it walks 60 s under the aged condition without a fall, above v_min."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.simulation import Simulation
+    from geyer_env.summary import summarize
+
+    f = REPO / "experiments" / "params" / "aged-self-selected.toml"
+    text, p = f.read_text(), pr.load(f)
+    assert "study 'aged-self-selected'" in text and "objective gait-self-selected" in text
+    assert "self-selected speed (v_min 0.5 m/s)" in text and "target speed 1." not in text
+    assert "starting set 'young-self-selected'" in text and "conditions [aged]" in text
+    assert "the best that walks 60 s without falling" in text
+    assert p.options == pr.load(REPO / "experiments/params/young-self-selected.toml").options
+    sim = Simulation(p, conditions=["aged"])
+    res = sim.run(60.0, record=True, record_every=20)
+    speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+    assert not res.fell and speed > 0.5, (res.fall_reason, res.time_alive, speed)
+
+
+def test_the_representative_aged_pair_is_the_medoid_seeds_files() -> None:
+    """controllers/params/aged-1.0.toml and aged-1.3.toml are the representative seed's aged
+    sets (the medoid of experiments/aged_seeds.json) under the shipping header, and the study's
+    young run is that seed's young set; the thesis' pair keeps its values as aged-*-thesis."""
+    import aged_seeds
+    import aged_vs_young as avy
+
+    from geyer_env.controllers import params as pr
+
+    res = json.loads((REPO / "experiments" / "aged_seeds.json").read_text())
+    rep = res["representative"]
+    dist = {int(k): v for k, v in rep["summed_rmse_deg"].items()}
+    assert rep["seed"] == min(dist, key=lambda k: (dist[k], k))
+    for v in ("1.0", "1.3"):
+        shipped = REPO / "controllers" / "params" / f"aged-{v}.toml"
+        seed_file = REPO / "experiments" / "params" / f"aged-{v}-seed{rep['seed']}.toml"
+        assert shipped.read_text() == aged_seeds.ship_header(v, rep["seed"]) + seed_file.read_text()
+        assert pr.load(f"aged-{v}").reflex == pr.load(seed_file).reflex
+        assert pr.load(f"aged-{v}-thesis").options.get("muscle_set", "gh2010") == "gh2010"
+    assert avy.GAIT_YOUNG == f"experiments/params/young-1.3-seed{rep['seed']}.toml"
+    assert avy.trio("gait") == {"young": str(REPO / avy.GAIT_YOUNG), "aged-1.0": "aged-1.0",
+                                "aged-1.3": "aged-1.3"}

@@ -334,6 +334,51 @@ def test_study_report_exports_the_best_of_the_first_n_trials(random_study, monke
     assert not (random_study / "b9.toml").exists() and not (random_study / "rep2").exists()
 
 
+def test_study_report_walk_check_exports_the_best_trial_that_does_not_fall(random_study,
+                                                                            tmp_path):
+    """--export --walk-check S: the trials are walked best first for S seconds (longer than
+    their 1-s evaluation); the export is the first that does not fall, every better trial fell
+    within S and is named in the header with the time it fell. A copy of the study gets one
+    more trial, a random set (it stopped within 1 s) scored above all, to be passed over."""
+    import shutil
+
+    from geyer_env.optimize.study import trial_params
+
+    db = tmp_path / "walk.db"
+    shutil.copy(random_study / "runs" / "studies" / "walk.db", db)
+    storage = f"sqlite:///{db}"
+    study = optuna.load_study(study_name="walk", storage=storage)
+    done = [t for t in study.trials if t.state == TrialState.COMPLETE]
+    short = min(done, key=lambda t: t.user_attrs["time_alive_s"])
+    assert short.user_attrs["time_alive_s"] < 1.0
+    study.add_trial(optuna.trial.create_trial(
+        params=short.params, distributions=short.distributions,
+        value=max(t.value for t in done) + 1.0, user_attrs=short.user_attrs))
+    walk = 4.0
+    out = tmp_path / "w.toml"
+    assert main(["study-report", "walk", "--storage", storage, "--out", str(tmp_path / "rep"),
+                 "--export", str(out), "--walk-check", str(walk)]) == 0
+    text = out.read_text()
+    assert f"the best that walks {walk:g} s without falling; passed over: trial" in text
+    exported = pr.load(out)
+    ranked = sorted((t for t in study.get_trials() if t.state == TrialState.COMPLETE),
+                    key=lambda t: (-t.value, t.number))
+    k = next(i for i, t in enumerate(ranked)
+             if trial_params(study, t).reflex == exported.reflex)
+    assert k >= 1 and ranked[0].number == len(study.trials) - 1
+    assert not Simulation(exported).run(walk).fell
+    for t in ranked[:k]:
+        res = Simulation(trial_params(study, t)).run(walk)
+        assert res.fell and f"trial {t.number} fell at {res.time_alive:.1f} s" in text
+    bad = tmp_path / "x.toml"
+    for check in ("-1", "nan"):
+        assert main(["study-report", "walk", "--storage", storage, "--out",
+                     str(tmp_path / "repx"), "--export", str(bad), "--walk-check", check]) == 2
+    assert main(["study-report", "walk", "--storage", storage, "--out", str(tmp_path / "repx"),
+                 "--walk-check", "3"]) == 2
+    assert not bad.exists() and not (tmp_path / "repx").exists()
+
+
 @pytest.mark.parametrize("sampler", ["gbrt-ei", "cmaes", "tpe"])
 def test_short_study_per_sampler_resumes_to_the_new_total(tmp_path, sampler):
     r = cli(*optimize_args("s", sampler, 3), cwd=tmp_path)

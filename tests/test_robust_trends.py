@@ -16,7 +16,7 @@ from geyer_env.analysis.compare import compare
 from geyer_env.analysis.robust_trends import format_table, robust_trends
 
 REPO = Path(__file__).resolve().parent.parent
-PAIRS = (("young-1.3-thesis", "aged-1.3"), ("young-1.3-metabolic", "aged-1.3-metabolic"))
+PAIRS = (("young-1.3-thesis", "aged-1.3-thesis"), ("young-1.3-metabolic", "aged-1.3-metabolic"))
 
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:

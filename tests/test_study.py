@@ -38,8 +38,12 @@ def test_study_notebook_short(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
                    for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert "short mode: True" in text
     assert "hip_heel_strike_angle" in text and "ankle_power_absorption_peak" in text
-    assert "Confirmed: aged-1.0" in text and "/23 confirmed" in text
+    assert "Confirmed: aged-1.0" in text and "| aged speed | confirmed in every pair |" in text
+    assert "| self-selected-aged |" in text and "| aged-1.3-exo10 |" in text
+    assert "| spastic-seed0 |" in text and "| thesis trio:" in text
     assert (tmp_path / "nb" / "trends.csv").is_file()
+    assert (tmp_path / "nb" / "exo" / "exo_aged.json").is_file()
+    assert (tmp_path / "nb-force" / "study.json").is_file()
     assert not (tmp_path / "nb" / "young" / "figures").exists()  # short mode: no figures
 
 
@@ -76,6 +80,23 @@ def test_study_script_short(short_study) -> None:
     assert "| speed [m/s] |" in (out / "spatiotemporal.md").read_text()
     assert (out / "spatiotemporal.csv").is_file()
     assert "Confirmed: aged-1.0" in r.stdout and "| cadence [steps/min] |" in r.stdout
+    # the default trio is the predictive gait's representative pair, with the seed pairs'
+    # robust counts (short mode: the committed 60-s result) and the self-selected speeds
+    assert res["fitness"] == "gait" and res["sets"]["aged-1.3"] == "aged-1.3"
+    assert res["sets"]["young"].endswith("experiments/params/young-1.3-seed1.toml")
+    seeds = json.loads((EXP / "aged_seeds.json").read_text())
+    assert res["robust"]["representative"]["seed"] == seeds["representative"]["seed"] == 1
+    for v in ("1.3", "1.0"):
+        assert (res["robust"]["per_speed"][v]["confirmed_in_every_pair"]
+                == seeds["trends"][v]["confirmed_in_every_pair"])
+    ss = res["self_selected"]
+    for name, cond in (("self-selected-young", []), ("self-selected-aged", ["aged"])):
+        summary = json.loads((out / name / "summary.json").read_text())
+        assert [c["name"] for c in summary["conditions"]] == cond
+        assert not ss["runs"][name]["fell"] and ss["runs"][name]["speed_m_s"] > 0.5
+    assert ss["aged_slower"] == (ss["runs"]["self-selected-aged"]["speed_m_s"]
+                                 < ss["runs"]["self-selected-young"]["speed_m_s"])
+    assert "| aged speed | confirmed in every pair |" in (out / "robust.md").read_text()
     # a walk is reused only for the same set, duration and conditions
     sys.path.insert(0, str(EXP))
     try:
@@ -103,9 +124,10 @@ def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
                        capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     res = json.loads(js.read_text())
-    young = pr.load("young-1.3-thesis")
+    sets = json.loads((study / "study.json").read_text())["sets"]
+    young = pr.load(sets["young"])
     for a in ("aged-1.0", "aged-1.3"):
-        aged = pr.load(a)
+        aged = pr.load(sets[a])
         restored = pr.load(out / f"1-{a}" / "params.toml")
         for n in pr.REFLEX_NAMES:
             assert restored.reflex[n] == (young if n in names else aged).reflex[n], n

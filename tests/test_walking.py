@@ -133,6 +133,7 @@ def test_young_1_3_walks_60s_at_1_3() -> None:
 
 @pytest.mark.parametrize("name, speed, conditions",
                          [("aged-1.0", 1.0, ["aged"]), ("aged-1.3", 1.3, ["aged"]),
+                          ("aged-1.0-thesis", 1.0, ["aged"]), ("aged-1.3-thesis", 1.3, ["aged"]),
                           ("young-1.3-metabolic", 1.3, []),
                           ("aged-1.0-metabolic", 1.0, ["aged"]),
                           ("aged-1.3-metabolic", 1.3, ["aged"])])

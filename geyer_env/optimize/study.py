@@ -881,12 +881,26 @@ def optimize(cfg: Config) -> dict[str, Any]:
 
 
 def best_params(study: optuna.Study, start: pr.ReflexParams | None = None,
-                budget: int | None = None) -> tuple[pr.ReflexParams, FrozenTrial]:
+                budget: int | None = None, walk_s: float | None = None,
+                max_walks: int = 50) -> tuple[pr.ReflexParams, FrozenTrial]:
     """The best trial's full parameter set (starting set + the trial's sampled values).
 
     ``budget``: look only at the study's first ``budget`` trials (trial numbers below it,
     whatever their state), so that studies run for different lengths are compared at the same
-    number of evaluations."""
+    number of evaluations. ``walk_s``: the best of those whose set walks ``walk_s`` seconds
+    under the study's conditions without falling (trials are walked best first, at most
+    ``max_walks``; see :func:`walked_best`)."""
+    params, best, _ = walked_best(study, start, budget, walk_s, max_walks)
+    return params, best
+
+
+def walked_best(study: optuna.Study, start: pr.ReflexParams | None = None,
+                budget: int | None = None, walk_s: float | None = None, max_walks: int = 50
+                ) -> tuple[pr.ReflexParams, FrozenTrial, list[tuple[int, float]]]:
+    """:func:`best_params` and the trials passed over because they fell within ``walk_s``
+    seconds: [(trial number, time alive [s])], best first. The walk is the trials' own
+    evaluation lengthened: the study's conditions (with the trial's condition values) and seed,
+    no early cut-offs. No trial that walks: ConfigError."""
     trials = study.get_trials(deepcopy=False)
     if budget is not None:
         if isinstance(budget, bool) or not isinstance(budget, int) or not \
@@ -897,8 +911,25 @@ def best_params(study: optuna.Study, start: pr.ReflexParams | None = None,
     done = [t for t in trials if t.state == TrialState.COMPLETE and t.value is not None]
     if not done:
         raise ConfigError(f"study '{study.study_name}' has no completed trial to export")
-    best = max(done, key=lambda t: (t.value, -t.number))
-    return trial_params(study, best, start), best
+    ranked = sorted(done, key=lambda t: (-t.value, t.number))
+    if walk_s is None:
+        return trial_params(study, ranked[0], start), ranked[0], []
+    if not (math.isfinite(walk_s) and walk_s > 0):
+        raise ConfigError(f"walk check = {walk_s!r} s is outside its allowed range (0, inf)")
+    from geyer_env.simulation import Simulation
+
+    a = study.user_attrs
+    conds = cn.from_records(a.get("conditions", []))
+    fell: list[tuple[int, float]] = []
+    for t in ranked[:max_walks]:
+        params = trial_params(study, t, start)
+        res = Simulation(params, conditions=conds.with_values(split_values(t.params)[1]),
+                         seed=int(a.get("condition_seed", a.get("seed")) or 0)).run(walk_s)
+        if not res.fell:
+            return params, t, fell
+        fell.append((t.number, float(res.time_alive)))
+    raise ConfigError(f"walk check: none of the best {len(fell)} trials of study "
+                      f"'{study.study_name}' walks {walk_s:g} s without falling")
 
 
 def trial_params(study: optuna.Study, trial: FrozenTrial,
@@ -913,15 +944,20 @@ def trial_params(study: optuna.Study, trial: FrozenTrial,
 
 
 def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | None = None,
-                budget: int | None = None) -> Path:
+                budget: int | None = None, walk_s: float | None = None) -> Path:
     """Write the best trial's parameters as a TOML file that ``simulate --params`` reads
-    (``budget``: the best of the first ``budget`` trials, see :func:`best_params`)."""
-    params, best = best_params(study, start, budget)
+    (``budget``: the best of the first ``budget`` trials; ``walk_s``: the best that walks that
+    long without falling; see :func:`walked_best`)."""
+    params, best, fell = walked_best(study, start, budget, walk_s)
     a = study.user_attrs
     gm = {**Task().gait_measure_record(), **{k: a[k] for k, _, _ in GAIT_MEASURE_FIELDS if k in a}}
     path = Path(path)
     within = (f" (best of its first {budget} trials; the study has {len(study.trials)})"
               if budget is not None else "")
+    if walk_s is not None:
+        within += (f" (the best that walks {walk_s:g} s without falling"
+                   + ("; passed over: " + ", ".join(f"trial {n} fell at {t:.1f} s"
+                                                    for n, t in fell) if fell else "") + ")")
     header = (f"Best trial of study '{study.study_name}'{within} (geyer-gait optimize): trial "
               f"{best.number}, fitness {best.value:.6f}\n"
               f"{_speed_text(a)}, duration {a.get('duration_s')} s,"
