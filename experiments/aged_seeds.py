@@ -48,9 +48,9 @@ SHORT_DURATION = 10.0  # s: enough strides after the first 3 for a mean cycle
 SPEED_TOL = 0.05  # m/s: the "every aged set walks 60 s at its target +- 0.05 m/s"
 #: the issue's targets: trends confirmed in every seed pair, per aged speed
 TARGETS = {"1.3": 12, "1.0": 14}
-#: (key in metrics.json or summary.json, label, format): aged_vs_young's rows, these quantities
 #: the mean curves (deg) whose seed-to-seed RMSE picks the representative seed
 MEDOID_CURVES = ("hip_flexion_deg", "knee_flexion_deg", "ankle_dorsiflexion_deg")
+#: (key in metrics.json or summary.json, label, format): aged_vs_young's rows, these quantities
 SPATIOTEMPORAL = [row for row in aged_vs_young.SPATIOTEMPORAL if row[0] in (
     "speed_m_s", "cadence_steps_per_min", "step_length_m", "stance_pct", "double_support_pct",
     "trunk_lean_mean_deg", "cost_of_transport_umberger_J_per_kg_m")]

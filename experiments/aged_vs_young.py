@@ -67,7 +67,7 @@ def trio(variant: str = DEFAULT_VARIANT) -> dict[str, str]:
     """Run name (young, aged-1.0, aged-1.3) -> parameter set of the ``variant``'s trio."""
     if variant not in VARIANTS:
         raise ValueError(f"trio = {variant!r} is not one of: {', '.join(VARIANTS)}")
-    return {n: VARIANTS[variant].get(n, p) for n, p, _ in MODELS}
+    return {n: p for n, p, _ in models(VARIANTS[variant])}
 SHORT_DURATION = 10.0  # s: 8 s leaves too few strides after the first 3 for a mean cycle
 RECORD_HZ = 500
 
@@ -141,6 +141,22 @@ def _reusable(run_dir: Path, duration: float, params: str, conditions: list[str]
             and same_conditions and abs(s.get("time_alive_s", -1.0) - duration) < 0.01)
 
 
+def walk(out: Path, name: str, params: str, conditions: list[str], duration: float,
+         reuse: bool, figures: bool, verbose: bool = False) -> tuple[dict, dict | None]:
+    """Simulate ``params`` into OUT/``name`` (kept with ``reuse`` when :func:`_reusable`) and
+    analyse it unless it fell: its summary.json and metrics.json (None after a fall)."""
+    run_dir = out / name
+    if not (reuse and _reusable(run_dir, duration, params, conditions)):
+        line = runner.run(simulate_cmd(name, params, conditions, duration), out)
+        if verbose:
+            print(line.strip().splitlines()[-1] if line.strip() else name)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    if summary.get("fell"):
+        return summary, None
+    runner.run(["geyer-gait", "analyze", name, *([] if figures else ["--no-figures"])], out)
+    return summary, json.loads((run_dir / "metrics.json").read_text())
+
+
 def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
               short: bool = False, reuse: bool = False, verbose: bool = True,
               sets: dict[str, str] | None = None, fitness: str = DEFAULT_VARIANT,
@@ -165,16 +181,10 @@ def run_study(duration: float = 60.0, out: str | Path = "runs/aged_vs_young",
     out.mkdir(parents=True, exist_ok=True)
     summaries, metrics = {}, {}
     for name, params, conds in models(sets, aged_conditions):
-        run_dir = out / name
-        if not (reuse and _reusable(run_dir, duration, params, conds)):
-            line = runner.run(simulate_cmd(name, params, conds, duration), out)
-            if verbose:
-                print(line.strip().splitlines()[-1] if line.strip() else name)
-        summaries[name] = json.loads((run_dir / "summary.json").read_text())
+        summaries[name], metrics[name] = walk(out, name, params, conds, duration, reuse,
+                                              figures, verbose)
         if summaries[name].get("fell"):
             raise RuntimeError(f"{name} fell at {summaries[name].get('time_alive_s')} s")
-        runner.run(["geyer-gait", "analyze", name, *nf], out)
-        metrics[name] = json.loads((run_dir / "metrics.json").read_text())
     compares = {}
     for name in AGED:
         text = runner.run(["geyer-gait", "compare", "young", name, "--json", *nf], out)
@@ -222,15 +232,10 @@ def self_selected_speed(out: Path, duration: float, reuse: bool = False,
         path = REPO / params
         if not path.is_file():
             return {"error": f"{params} is not shipped yet"}
-        if not (reuse and _reusable(out / name, duration, str(path), conds)):
-            runner.run(simulate_cmd(name, str(path), conds, duration), out)
-        s = json.loads((out / name / "summary.json").read_text())
+        s, m = walk(out, name, str(path), conds, duration, reuse, figures)
         row = {"params": params, "conditions": conds, "fell": bool(s.get("fell")),
                "time_alive_s": s.get("time_alive_s")}
-        if not row["fell"]:
-            runner.run(["geyer-gait", "analyze", name, *([] if figures else ["--no-figures"])],
-                       out)
-            m = json.loads((out / name / "metrics.json").read_text())
+        if m is not None:
             row.update({k: m.get(k) for k in ("speed_m_s", "cadence_steps_per_min",
                                               "step_length_m", "double_support_pct")})
             row["cost_of_transport_umberger_J_per_kg_m"] = s.get(

@@ -41,6 +41,7 @@ from runner import (  # noqa: E402
     read_json,
     run,
     save_figure,
+    set_label,
     simulate_cmd,
 )
 
@@ -58,11 +59,6 @@ COLUMNS = [*GAIT_COLUMNS,
            ("cot_wang", "CoT Wang [J/(kg m)]", ".2f"),
            ("device_mean_power_W", "device mean power [W]", ".1f"),
            ("device_work_per_stride_J", "device net work per stride, one leg [J]", ".1f")]
-
-
-def set_label(params: str) -> str:
-    """A parameter set's short name: a shipped set's name, a TOML file's stem."""
-    return Path(params).stem if params.endswith(".toml") else params
 
 
 def exo_condition(peak: float) -> str:

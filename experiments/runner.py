@@ -91,6 +91,11 @@ def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target
     return cmd
 
 
+def set_label(params: str) -> str:
+    """A parameter set's short name: a shipped set's name, a TOML file's stem."""
+    return Path(params).stem if params.endswith(".toml") else params
+
+
 def read_json(path: Path) -> dict:
     return json.loads(Path(path).read_text())
 

@@ -32,6 +32,7 @@ from runner import (  # noqa: E402
     read_json,
     run,
     save_figure,
+    set_label,
     simulate_cmd,
 )
 
@@ -165,8 +166,8 @@ def figure(rows: list[dict], out: Path, path: Path, params: str = PARAMS) -> Pat
     ax2 = ax.twinx()
     ax2.plot(g, [r["ankle_peak_dorsiflexion_stance_deg"] for r in walked], "s--", color="C3")
     ax2.set_ylabel("peak stance dorsiflexion [deg]", color="C3")
-    name = Path(params).stem if params.endswith(".toml") else params
-    fig.suptitle(f"{name}: plantarflexor spasticity vs healthy (reflexes not re-adapted)")
+    fig.suptitle(f"{set_label(params)}: plantarflexor spasticity vs healthy "
+                 "(reflexes not re-adapted)")
     return save_figure(fig, path)
 
 

@@ -881,24 +881,16 @@ def optimize(cfg: Config) -> dict[str, Any]:
 
 
 def best_params(study: optuna.Study, start: pr.ReflexParams | None = None,
-                budget: int | None = None, walk_s: float | None = None,
-                max_walks: int = 50) -> tuple[pr.ReflexParams, FrozenTrial]:
-    """The best trial's full parameter set (starting set + the trial's sampled values).
+                budget: int | None = None, walk_s: float | None = None, max_walks: int = 50
+                ) -> tuple[pr.ReflexParams, FrozenTrial, list[tuple[int, float]]]:
+    """The best trial's full parameter set (starting set + the trial's sampled values), the
+    trial, and the better trials passed over by the walk check: [(trial number, time alive
+    [s])], best first.
 
     ``budget``: look only at the study's first ``budget`` trials (trial numbers below it,
     whatever their state), so that studies run for different lengths are compared at the same
     number of evaluations. ``walk_s``: the best of those whose set walks ``walk_s`` seconds
-    under the study's conditions without falling (trials are walked best first, at most
-    ``max_walks``; see :func:`walked_best`)."""
-    params, best, _ = walked_best(study, start, budget, walk_s, max_walks)
-    return params, best
-
-
-def walked_best(study: optuna.Study, start: pr.ReflexParams | None = None,
-                budget: int | None = None, walk_s: float | None = None, max_walks: int = 50
-                ) -> tuple[pr.ReflexParams, FrozenTrial, list[tuple[int, float]]]:
-    """:func:`best_params` and the trials passed over because they fell within ``walk_s``
-    seconds: [(trial number, time alive [s])], best first. The walk is the trials' own
+    without falling (trials walked best first, at most ``max_walks``), the trials' own
     evaluation lengthened: the study's conditions (with the trial's condition values) and seed,
     no early cut-offs. No trial that walks: ConfigError."""
     trials = study.get_trials(deepcopy=False)
@@ -947,8 +939,8 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
                 budget: int | None = None, walk_s: float | None = None) -> Path:
     """Write the best trial's parameters as a TOML file that ``simulate --params`` reads
     (``budget``: the best of the first ``budget`` trials; ``walk_s``: the best that walks that
-    long without falling; see :func:`walked_best`)."""
-    params, best, fell = walked_best(study, start, budget, walk_s)
+    long without falling; see :func:`best_params`)."""
+    params, best, fell = best_params(study, start, budget, walk_s)
     a = study.user_attrs
     gm = {**Task().gait_measure_record(), **{k: a[k] for k, _, _ in GAIT_MEASURE_FIELDS if k in a}}
     path = Path(path)
