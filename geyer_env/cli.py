@@ -137,8 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--out", required=True, metavar="FILE", help="archive to write (replaced "
                    "whole: written to FILE.tmp, then renamed)")
     a.add_argument("--keep-sampler-state", type=int, default=50, metavar="N",
-                   help="keep the sampler's pickled state on the newest N trials only (CMA-ES "
-                        "restores from the newest; default 50)")
+                   help="keep the sampler's pickled state on the newest N complete trials "
+                        "only (CMA-ES restores from the newest; default 50)")
+    a.add_argument("--slim-failed", action="store_true",
+                   help="write failed trials as number, state, times and failure reason only "
+                        "(no parameters): trial numbers, --budget and the resumed search are "
+                        "unchanged, the file is much smaller")
     rs = sub.add_parser("study-restore", help="recreate a study from a study-archive file; "
                         "optimize then continues it")
     rs.add_argument("archive", help="archive file written by study-archive")
@@ -326,9 +330,11 @@ def cmd_study_archive(args: argparse.Namespace) -> int:
     from geyer_env.optimize.study import load_existing
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    r = archive(load_existing(args.study, args.storage), args.out, args.keep_sampler_state)
+    r = archive(load_existing(args.study, args.storage), args.out, args.keep_sampler_state,
+                args.slim_failed)
+    slim = f", {r['n_failed']} failed without parameters" if args.slim_failed else ""
     print(f"study {args.study}: {r['n_trials']} trials archived in {r['path']} "
-          f"({r['bytes'] / 1024:.0f} KiB)")
+          f"({r['bytes'] / 1024:.0f} KiB{slim})")
     return 0
 
 

@@ -41,6 +41,49 @@ def test_an_archived_study_restores_elsewhere_and_continues_as_the_original(tmp_
     assert len({json.dumps(t.params, sort_keys=True) for t in copy.trials[16:]}) > 1
 
 
+def test_a_slim_archive_drops_failed_trials_parameters_and_resumes_as_the_original(tmp_path):
+    """--slim-failed: failed trials (here sampled, then failed, as a dead worker leaves them)
+    keep their numbers and failure reason but no parameters; the sampler's state stays on the
+    newest complete trials even when newer trials failed; the restored study resumes with the
+    original's CMA-ES samples and fitness."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    assert cli(*optimize_args("s", "cmaes", 16, "--seed", "3"), cwd=a).returncode == 0
+    study = load(a, "s")
+    dists = study.trials[0].distributions
+    for _ in range(4):  # four newer trials than any complete one, all failed
+        t = study.ask(dists)
+        t.set_user_attr("fail_reason", "worker process died during the trial")
+        study.tell(t, state=optuna.trial.TrialState.FAIL)
+    full, slim = tmp_path / "full.jsonl", tmp_path / "slim.jsonl"
+    assert cli("study-archive", "s", "--out", str(full), "--keep-sampler-state", "3",
+               cwd=a).returncode == 0
+    r = cli("study-archive", "s", "--out", str(slim), "--keep-sampler-state", "3",
+            "--slim-failed", cwd=a)
+    assert r.returncode == 0 and "20 trials archived" in r.stdout, r.stderr
+    assert "4 failed without parameters" in r.stdout
+    assert slim.stat().st_size < full.stat().st_size
+    rows = [json.loads(line) for line in slim.read_text().splitlines()][1:]
+    failed = [row for row in rows if row["state"] == "FAIL"]
+    assert [row["number"] for row in failed] == [16, 17, 18, 19]
+    assert all(row["params"] == {} and row["system_attrs"] == {} and
+               row["user_attrs"]["fail_reason"].startswith("worker") for row in failed)
+    with_state = [row["number"] for row in rows
+                  if any(":optimizer:" in k for k in row["system_attrs"])]
+    assert with_state and set(with_state) <= {13, 14, 15}  # the newest 3 complete trials
+    assert cli("study-restore", str(slim), cwd=b).returncode == 0
+    orig, copy = load(a, "s"), load(b, "s")
+    assert [(t.number, t.state) for t in orig.trials] == [(t.number, t.state) for t in copy.trials]
+    assert [(t.value, t.params) for t in orig.trials if t.state.name == "COMPLETE"] == \
+        [(t.value, t.params) for t in copy.trials if t.state.name == "COMPLETE"]
+    for cwd in (a, b):
+        assert cli(*optimize_args("s", "cmaes", 26, "--seed", "3"), cwd=cwd).returncode == 0
+    orig, copy = load(a, "s"), load(b, "s")
+    assert len(orig.trials) == len(copy.trials) == 26
+    assert [(t.params, t.value) for t in orig.trials[20:]] == \
+        [(t.params, t.value) for t in copy.trials[20:]]
+
+
 def test_study_restore_refuses_a_bad_archive_or_an_existing_study(tmp_path):
     """A malformed or truncated archive, or a name already taken: one-line error, exit 2, and
     the storage holds nothing new."""

@@ -3,10 +3,17 @@
 A long optimisation outlives the machine it started on only if its storage does. A SQLite study
 of a few thousand CMA-ES trials is tens of MB, most of it the sampler's pickled state repeated on
 every trial; the archive keeps every trial (number, state, value, parameters, user and system
-attributes, times) and the sampler's state only on the newest ``keep_sampler_state`` trials,
-which is all that Optuna's CMA-ES reads back (it restores from the newest trial that has it). One
-line per trial, appended in trial order, so that a version-controlled archive grows by its new
-trials only.
+attributes, times) and the sampler's state only on the newest ``keep_sampler_state`` complete
+trials, which is all that Optuna's CMA-ES reads back (it restores from the newest complete trial
+that has it). One line per trial, appended in trial order, so that a version-controlled archive
+grows by its new trials only.
+
+``slim_failed`` writes a failed trial as its number, state, times and user attributes (the
+failure reason) only, without its parameters and sampler attributes. Optuna's CMA-ES and the
+study commands read failed trials for nothing but their number (``--budget`` counts trial
+numbers; the stop rule and the samplers count complete trials), so a restored slim archive
+resumes exactly as the full one; it is for studies that lost thousands of trials to a broken
+installation, whose sampled-but-never-walked parameters would otherwise dominate the file.
 
 ``restore`` writes the trials into a new study of any RDB storage; ``geyer-gait optimize`` with
 the study's own command then continues it as if it had never moved: same trial numbers, same
@@ -49,10 +56,12 @@ def _dists(trial: FrozenTrial) -> dict[str, str]:
 
 
 def archive(study: optuna.Study, path: str | Path,
-            keep_sampler_state: int = KEEP_SAMPLER_STATE) -> dict[str, Any]:
+            keep_sampler_state: int = KEEP_SAMPLER_STATE,
+            slim_failed: bool = False) -> dict[str, Any]:
     """Write ``study`` to ``path`` (JSON lines, written to a temporary file and then renamed,
     so an existing archive is replaced whole or not at all). Running and waiting trials are
-    stored as they are. Returns {"path", "n_trials", "bytes"}."""
+    stored as they are; failed ones without parameters when ``slim_failed``. Returns
+    {"path", "n_trials", "n_failed", "bytes"}."""
     from geyer_env.optimize.study import package_versions
 
     if keep_sampler_state < 1:
@@ -63,7 +72,9 @@ def archive(study: optuna.Study, path: str | Path,
         if t.state == TrialState.COMPLETE:
             header_dists = _dists(t)
             break
-    newest = {t.number for t in trials[-keep_sampler_state:]}
+    complete = [t for t in trials if t.state in (TrialState.COMPLETE, TrialState.PRUNED)]
+    newest = {t.number for t in complete[-keep_sampler_state:]}
+    n_failed = sum(t.state == TrialState.FAIL for t in trials)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -75,6 +86,13 @@ def archive(study: optuna.Study, path: str | Path,
                 "n_trials": len(trials), "versions": package_versions()}
         f.write(json.dumps(head, sort_keys=True) + "\n")
         for t in trials:
+            if slim_failed and t.state == TrialState.FAIL:
+                f.write(json.dumps({
+                    "number": t.number, "state": t.state.name, "value": None, "params": {},
+                    "user_attrs": t.user_attrs, "system_attrs": {},
+                    "datetime_start": _time(t.datetime_start),
+                    "datetime_complete": _time(t.datetime_complete)}, sort_keys=True) + "\n")
+                continue
             sys_attrs = {k: v for k, v in t.system_attrs.items()
                          if t.number in newest or not SAMPLER_STATE.match(k)}
             row: dict[str, Any] = {
@@ -87,7 +105,8 @@ def archive(study: optuna.Study, path: str | Path,
                 row["distributions"] = d
             f.write(json.dumps(row, sort_keys=True) + "\n")
     os.replace(tmp, path)
-    return {"path": str(path), "n_trials": len(trials), "bytes": path.stat().st_size}
+    return {"path": str(path), "n_trials": len(trials), "n_failed": n_failed,
+            "bytes": path.stat().st_size}
 
 
 def read_archive(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
