@@ -8,6 +8,7 @@ experiments/aged_seeds.md.
 
     python experiments/aged_seeds.py [--seeds 1 2 3] [--speeds 1.3 1.0] [--duration 60]
         [--out runs/aged_seeds] [--reuse] [--short] [--ship]
+        [--export [--budget N] [--storage-dir runs/studies]]
 
 For each seed S it walks ``experiments/params/young-1.3-seedS.toml`` (run ``young-seedS``) and
 ``experiments/params/aged-V-seedS.toml`` under the aged condition (run ``aged-V-seedS``) with
@@ -24,6 +25,9 @@ The representative seed (the one whose pair ships as ``controllers/params/aged-1
 aged mean hip, knee and ankle curves are closest, summed RMSE over the other seeds, to theirs.
 No human data and no ageing trend enter that choice. ``--ship`` writes that pair into
 controllers/params (the seed files' parameters under a header that says where they come from).
+``--export`` first writes the seed files themselves from the six studies (the best trial, or
+the best of the first ``--budget N``, under a header naming the study, its trials and the stop
+rule's verdict).
 """
 
 from __future__ import annotations
@@ -77,6 +81,7 @@ def _reusable(run_dir: Path, duration: float, params: Path) -> bool:
     except (OSError, ValueError):
         return False
     return (Path(s.get("params_source", "")).resolve() == params.resolve()
+            and runner.walked_same_set(s, params)
             and abs(s.get("time_alive_s", -1.0) - duration) < 0.01
             and (run_dir / "metrics.json").is_file())
 
@@ -153,6 +158,43 @@ def representative(out: Path, seeds: list[int], speeds: list[str]) -> dict:
             "summed_rmse_deg": {str(s): dist[s] for s in seeds}, "seed": best}
 
 
+def seed_header(v: str, seed: int) -> str:
+    """Where experiments/params/aged-V-seedS.toml comes from; the export's own header (the
+    trial, its fitness, the study's trials and the stop rule's verdict) follows it."""
+    return (f"# aged-{v}-seed{seed}: young-1.3-seed{seed} re-adapted to the aged muscles "
+            "(Thelen 2003, walk it with\n# --condition aged; issue 18 item 1) at "
+            f"{v} m/s, with the young seeds' objective, model variant and\n# space "
+            f"(experiments/aged_seeds.md). Search: geyer-gait optimize --study aged-{v}-seed{seed}"
+            " --sampler cmaes\n#   --trials 30000 --duration 20 --target-speed "
+            f"{v} --objective gait --seed {seed} --condition aged\n#   --params "
+            f"experiments/params/young-1.3-seed{seed}.toml --space local-rf-bfsh\n"
+            "#   --converge-window 1300 --converge-tol 0.01 (archive: "
+            f"experiments/studies/aged-{v}-seed{seed}.jsonl)\n")
+
+
+def export(seeds: list[int], speeds: list[str], budget: int | None,
+           storage_dir: Path, params_dir: Path = PARAMS) -> list[Path]:
+    """Write ``params_dir``/aged-V-seedS.toml from study aged-V-seedS (SQLite storage
+    ``storage_dir``/aged-V-seedS.db): its best trial (of its first ``budget`` trials when
+    given) under :func:`seed_header`."""
+    import optuna
+
+    from geyer_env.optimize.study import export_best, load_existing
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    out = []
+    for v in speeds:
+        for s in seeds:
+            name = f"aged-{v}-seed{s}"
+            study = load_existing(name, f"sqlite:///{storage_dir / name}.db")
+            dst = params_dir / f"{name}.toml"
+            tmp = export_best(study, dst.with_suffix(".tmp"), budget=budget)
+            dst.write_text(seed_header(v, s) + tmp.read_text())
+            tmp.unlink()
+            out.append(dst)
+    return out
+
+
 def ship_header(v: str, seed: int) -> str:
     return (f"# aged-{v}: the representative aged model at {v} m/s (issue 18 item 1), walk it "
             f"with\n# --condition aged: a copy of experiments/params/aged-{v}-seed{seed}.toml, "
@@ -221,7 +263,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--short", action="store_true", help="10-s walks, no figures (CI)")
     p.add_argument("--ship", action="store_true",
                    help="write the representative seed's pair to controllers/params/aged-V.toml")
+    p.add_argument("--export", action="store_true",
+                   help="first write experiments/params/aged-V-seedS.toml from the studies "
+                        "aged-V-seedS (their best trial, or of their first --budget trials)")
+    p.add_argument("--budget", type=int, default=None, metavar="N",
+                   help="with --export: the best of each study's first N trials")
+    p.add_argument("--storage-dir", default="runs/studies",
+                   help="with --export: the folder of the studies' SQLite files")
     a = p.parse_args(argv)
+    if a.budget is not None and not a.export:
+        p.error("--budget applies to --export only")
+    if a.export:
+        for dst in export(a.seeds, a.speeds, a.budget, Path(a.storage_dir).resolve()):
+            print(f"wrote {dst}")
     res = run(a.seeds, a.speeds, a.duration, Path(a.out).resolve(), a.reuse, a.short)
     print(markdown(res))
     if a.ship:

@@ -138,7 +138,8 @@ def _reusable(run_dir: Path, duration: float, params: str, conditions: list[str]
     same_conditions = ([c.get("name") for c in s.get("conditions", [])]
                        == list(cn.resolve(conditions).names))
     return ((run_dir / "timeseries.csv").is_file() and not s.get("fell") and same_set
-            and same_conditions and abs(s.get("time_alive_s", -1.0) - duration) < 0.01)
+            and runner.walked_same_set(s, params) and same_conditions
+            and abs(s.get("time_alive_s", -1.0) - duration) < 0.01)
 
 
 def walk(out: Path, name: str, params: str, conditions: list[str], duration: float,

@@ -96,6 +96,20 @@ def set_label(params: str) -> str:
     return Path(params).stem if params.endswith(".toml") else params
 
 
+def walked_same_set(summary: dict, params: str | Path) -> bool:
+    """Whether a run's summary.json records the reflex values and options of ``params`` (a
+    shipped name or a file) as they are now: a run is reused for the same set, not for a file
+    of the same name whose values changed since."""
+    from geyer_env.controllers import params as pr
+
+    try:
+        now = pr.load(params)
+    except Exception:  # noqa: BLE001 - an unreadable set is not the one walked
+        return False
+    return (summary.get("reflex") == now.to_dict()["reflex"]
+            and summary.get("options") == dict(now.options))
+
+
 def read_json(path: Path) -> dict:
     return json.loads(Path(path).read_text())
 

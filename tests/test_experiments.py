@@ -834,6 +834,7 @@ def test_the_representative_aged_pair_is_the_medoid_seeds_files() -> None:
     """controllers/params/aged-1.0.toml and aged-1.3.toml are the representative seed's aged
     sets (the medoid of experiments/aged_seeds.json) under the shipping header, and the study's
     young run is that seed's young set; the thesis' pair keeps its values as aged-*-thesis."""
+    sys.path.insert(0, str(REPO / "experiments"))
     import aged_seeds
     import aged_vs_young as avy
 
@@ -852,3 +853,34 @@ def test_the_representative_aged_pair_is_the_medoid_seeds_files() -> None:
     assert avy.GAIT_YOUNG == f"experiments/params/young-1.3-seed{rep['seed']}.toml"
     assert avy.trio("gait") == {"young": str(REPO / avy.GAIT_YOUNG), "aged-1.0": "aged-1.0",
                                 "aged-1.3": "aged-1.3"}
+
+
+def test_aged_seeds_export_writes_each_study_best_under_the_seed_header(tmp_path: Path) -> None:
+    """aged_seeds --export's writer: a real study named aged-1.3-seed1 (random sampler, three
+    short trials of the aged walker, SQLite) gives aged-1.3-seed1.toml with its best trial's
+    values under the seed header, the study's trials and the stop rule's verdict."""
+    sys.path.insert(0, str(REPO / "experiments"))
+    import aged_seeds
+    import optuna
+
+    from geyer_env.controllers import params as pr
+
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, "-m", "geyer_env.cli", "optimize", "--study",
+                        "aged-1.3-seed1", "--sampler", "random", "--trials", "3", "--duration",
+                        "0.5", "--target-speed", "1.3", "--condition", "aged", "--params",
+                        str(YOUNG_SEEDS[0]), "--space", "local-rf-bfsh", "--objective", "gait",
+                        "--seed", "1", "--quiet"], capture_output=True, text=True, cwd=tmp_path,
+                       env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    storage = tmp_path / "runs" / "studies"
+    [f] = aged_seeds.export([1], ["1.3"], None, storage, params_dir=tmp_path)
+    assert f == tmp_path / "aged-1.3-seed1.toml" and not list(tmp_path.glob("*.tmp"))
+    study = optuna.load_study(study_name="aged-1.3-seed1",
+                              storage=f"sqlite:///{storage / 'aged-1.3-seed1.db'}")
+    text = f.read_text()
+    assert text.startswith(aged_seeds.seed_header("1.3", 1))
+    assert f"trial {study.best_trial.number}, fitness {study.best_value:.6f}" in text
+    assert "study state: 3 trials (3 complete, 0 failed), not stopped by the rule" in text
+    assert pr.load(f).reflex == pr.load(YOUNG_SEEDS[0]).with_values(
+        **{k: v for k, v in study.best_params.items() if k in pr.load(f).reflex}).reflex

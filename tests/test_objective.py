@@ -224,6 +224,13 @@ def test_a_cmaes_study_stops_when_converged_and_says_so(tmp_path):
     done = [t for t in study.trials if t.state == TrialState.COMPLETE]
     assert 5 <= len(done) < 60
     assert study.user_attrs["converged"]["window"] == 4
+    # the exported set's header says where the study stood: its trials and the rule's verdict
+    r = cli("study-report", "c", "--export", "c.toml", "--out", "rep", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    gain = study.user_attrs["converged"]["gain_over_window"]
+    assert (f"# study state: {len(study.trials)} trials ({len(done)} complete, 0 failed), "
+            f"stopped by the rule: best up by {gain:.4f} < 100 over its last 4 complete trials"
+            in (tmp_path / "c.toml").read_text())
     for flag, value, words in (("--sigma0", "0.9", "[0.0001, 0.5]"),
                                ("--converge-window", "0", "1..10000000")):
         bad = cli("optimize", "--study", "d", "--sampler", "cmaes", "--trials", "2",

@@ -328,7 +328,10 @@ def test_study_report_exports_the_best_of_the_first_n_trials(random_study, monke
                    key=lambda t: (t.value, -t.number))
         exported = pr.load(random_study / f"b{n}.toml")
         assert exported.reflex == pr.load("default").with_values(**best.params).reflex
-        assert f"best of its first {n} trials" in (random_study / f"b{n}.toml").read_text()
+        text = (random_study / f"b{n}.toml").read_text()
+        assert f"best of its first {n} trials" in text
+        assert (f"study state: {len(study.trials)} trials ({len(study.trials)} complete, "
+                "0 failed), not stopped by the rule") in text
     assert main(["study-report", "walk", "--out", "rep2", "--export", "b9.toml",
                  "--budget", "9"]) == 2
     assert not (random_study / "b9.toml").exists() and not (random_study / "rep2").exists()

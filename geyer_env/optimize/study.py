@@ -961,11 +961,25 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               f"grf_max {gm['grf_max_bw']:g} BW w_head {gm['w_head']:g} head_height "
               f"{gm['head_height_m']:g} m w_activation {gm['w_activation']:g}; "
               "conditions ["
-              + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}")
+              + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}\n"
+              + state_text(study))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(params.to_toml(header))
     pr.load(path)  # it must read back
     return path
+
+
+def state_text(study: optuna.Study) -> str:
+    """Where the study stood: its trials by state and the stop rule's verdict (the
+    ``converged`` record ``optimize --converge-window`` leaves when the rule stopped it)."""
+    trials = study.get_trials(deepcopy=False)
+    n = {s: sum(t.state == s for t in trials) for s in (TrialState.COMPLETE, TrialState.FAIL)}
+    c = study.user_attrs.get("converged")
+    rule = (f"stopped by the rule: best up by {c['gain_over_window']:.4f} < {c['tol']:g} over "
+            f"its last {c['window']} complete trials" if isinstance(c, dict) and "window" in c
+            else "not stopped by the rule")
+    return (f"study state: {len(trials)} trials ({n[TrialState.COMPLETE]} complete, "
+            f"{n[TrialState.FAIL]} failed), {rule}")
 
 
 def _speed_text(attrs: dict[str, Any]) -> str:
