@@ -750,7 +750,9 @@ def test_the_aged_seed_sets_are_re_adapted_from_their_young_seed_like_it() -> No
             assert f"starting set 'young-1.3-seed{seed}'" in text
             assert f"target speed {v} m/s, duration 20.0 s" in text and "objective gait" in text
             assert "conditions [aged]" in text and "--space local-rf-bfsh" in text
-            assert re.search(r"best of its first \d+ trials|stopped by the rule", text)
+            # where its study stood: trials by state and the stop rule's verdict
+            assert re.search(r"study state: \d+ trials \(\d+ complete, \d+ failed\), "
+                             r"(not )?stopped by the rule", text)
             assert p.options == young[seed - 1].options  # same model variant and contact
             assert p.reflex != young[seed - 1].reflex
             sim = Simulation(p, conditions=["aged"], task=Task(float(v), 20.0, objective="gait"))

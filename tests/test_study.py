@@ -83,9 +83,10 @@ def test_study_script_short(short_study) -> None:
     # the default trio is the predictive gait's representative pair, with the seed pairs'
     # robust counts (short mode: the committed 60-s result) and the self-selected speeds
     assert res["fitness"] == "gait" and res["sets"]["aged-1.3"] == "aged-1.3"
-    assert res["sets"]["young"].endswith("experiments/params/young-1.3-seed1.toml")
     seeds = json.loads((EXP / "aged_seeds.json").read_text())
-    assert res["robust"]["representative"]["seed"] == seeds["representative"]["seed"] == 1
+    rep = seeds["representative"]["seed"]
+    assert res["sets"]["young"].endswith(f"experiments/params/young-1.3-seed{rep}.toml")
+    assert res["robust"]["representative"]["seed"] == rep
     for v in ("1.3", "1.0"):
         assert (res["robust"]["per_speed"][v]["confirmed_in_every_pair"]
                 == seeds["trends"][v]["confirmed_in_every_pair"])
