@@ -55,6 +55,26 @@ def _dists(trial: FrozenTrial) -> dict[str, str]:
     return {k: distribution_to_json(d) for k, d in trial.distributions.items()}
 
 
+def _row(t: FrozenTrial, header_dists: dict[str, str], keep_state: set[int],
+         slim_failed: bool) -> dict[str, Any]:
+    """One trial as an archive row: the sampler's state only if ``t.number`` is in
+    ``keep_state``; distributions only where they differ from the header's; a failed trial
+    without parameters and system attributes when ``slim_failed``."""
+    slim = slim_failed and t.state == TrialState.FAIL
+    row: dict[str, Any] = {
+        "number": t.number, "state": t.state.name, "value": None if slim else t.value,
+        "params": {} if slim else t.params, "user_attrs": t.user_attrs,
+        "system_attrs": {} if slim else {
+            k: v for k, v in t.system_attrs.items()
+            if t.number in keep_state or not SAMPLER_STATE.match(k)},
+        "datetime_start": _time(t.datetime_start),
+        "datetime_complete": _time(t.datetime_complete)}
+    d = {} if slim else _dists(t)
+    if d != {k: header_dists.get(k) for k in d}:
+        row["distributions"] = d
+    return row
+
+
 def archive(study: optuna.Study, path: str | Path,
             keep_sampler_state: int = KEEP_SAMPLER_STATE,
             slim_failed: bool = False) -> dict[str, Any]:
@@ -86,24 +106,7 @@ def archive(study: optuna.Study, path: str | Path,
                 "n_trials": len(trials), "versions": package_versions()}
         f.write(json.dumps(head, sort_keys=True) + "\n")
         for t in trials:
-            if slim_failed and t.state == TrialState.FAIL:
-                f.write(json.dumps({
-                    "number": t.number, "state": t.state.name, "value": None, "params": {},
-                    "user_attrs": t.user_attrs, "system_attrs": {},
-                    "datetime_start": _time(t.datetime_start),
-                    "datetime_complete": _time(t.datetime_complete)}, sort_keys=True) + "\n")
-                continue
-            sys_attrs = {k: v for k, v in t.system_attrs.items()
-                         if t.number in newest or not SAMPLER_STATE.match(k)}
-            row: dict[str, Any] = {
-                "number": t.number, "state": t.state.name, "value": t.value,
-                "params": t.params, "user_attrs": t.user_attrs, "system_attrs": sys_attrs,
-                "datetime_start": _time(t.datetime_start),
-                "datetime_complete": _time(t.datetime_complete)}
-            d = _dists(t)
-            if d != {k: header_dists.get(k) for k in d}:
-                row["distributions"] = d
-            f.write(json.dumps(row, sort_keys=True) + "\n")
+            f.write(json.dumps(_row(t, header_dists, newest, slim_failed), sort_keys=True) + "\n")
     os.replace(tmp, path)
     return {"path": str(path), "n_trials": len(trials), "n_failed": n_failed,
             "bytes": path.stat().st_size}
