@@ -8,7 +8,7 @@ experiments/aged_seeds.md.
 
     python experiments/aged_seeds.py [--seeds 1 2 3] [--speeds 1.3 1.0] [--duration 60]
         [--out runs/aged_seeds] [--reuse] [--short] [--ship]
-        [--export [--budget N] [--storage-dir runs/studies]]
+        [--export [--budget N] [--walk-check S] [--storage-dir runs/studies]]
 
 For each seed S it walks ``experiments/params/young-1.3-seedS.toml`` (run ``young-seedS``) and
 ``experiments/params/aged-V-seedS.toml`` under the aged condition (run ``aged-V-seedS``) with
@@ -26,8 +26,9 @@ aged mean hip, knee and ankle curves are closest, summed RMSE over the other see
 No human data and no ageing trend enter that choice. ``--ship`` writes that pair into
 controllers/params (the seed files' parameters under a header that says where they come from).
 ``--export`` first writes the seed files themselves from the six studies (the best trial, or
-the best of the first ``--budget N``, under a header naming the study, its trials and the stop
-rule's verdict).
+the best of the first ``--budget N``; with ``--walk-check S`` the best that walks S seconds
+under the study's conditions without falling, as ``study-report --walk-check``), under a header
+naming the study, its trials and the stop rule's verdict).
 """
 
 from __future__ import annotations
@@ -173,10 +174,12 @@ def seed_header(v: str, seed: int) -> str:
 
 
 def export(seeds: list[int], speeds: list[str], budget: int | None,
-           storage_dir: Path, params_dir: Path = PARAMS) -> list[Path]:
+           storage_dir: Path, params_dir: Path = PARAMS,
+           walk_s: float | None = None) -> list[Path]:
     """Write ``params_dir``/aged-V-seedS.toml from study aged-V-seedS (SQLite storage
     ``storage_dir``/aged-V-seedS.db): its best trial (of its first ``budget`` trials when
-    given) under :func:`seed_header`."""
+    given; the best that walks ``walk_s`` seconds without falling when given) under
+    :func:`seed_header`."""
     import optuna
 
     from geyer_env.optimize.study import export_best, load_existing
@@ -188,7 +191,7 @@ def export(seeds: list[int], speeds: list[str], budget: int | None,
             name = f"aged-{v}-seed{s}"
             study = load_existing(name, f"sqlite:///{storage_dir / name}.db")
             dst = params_dir / f"{name}.toml"
-            tmp = export_best(study, dst.with_suffix(".tmp"), budget=budget)
+            tmp = export_best(study, dst.with_suffix(".tmp"), budget=budget, walk_s=walk_s)
             dst.write_text(seed_header(v, s) + tmp.read_text())
             tmp.unlink()
             out.append(dst)
@@ -268,13 +271,19 @@ def main(argv: list[str] | None = None) -> int:
                         "aged-V-seedS (their best trial, or of their first --budget trials)")
     p.add_argument("--budget", type=int, default=None, metavar="N",
                    help="with --export: the best of each study's first N trials")
+    p.add_argument("--walk-check", type=float, default=None, metavar="S",
+                   help="with --export: the best trial whose set walks S seconds under the "
+                        "study's conditions without falling")
     p.add_argument("--storage-dir", default="runs/studies",
                    help="with --export: the folder of the studies' SQLite files")
     a = p.parse_args(argv)
     if a.budget is not None and not a.export:
         p.error("--budget applies to --export only")
+    if a.walk_check is not None and not a.export:
+        p.error("--walk-check applies to --export only")
     if a.export:
-        for dst in export(a.seeds, a.speeds, a.budget, Path(a.storage_dir).resolve()):
+        for dst in export(a.seeds, a.speeds, a.budget, Path(a.storage_dir).resolve(),
+                          walk_s=a.walk_check):
             print(f"wrote {dst}")
     res = run(a.seeds, a.speeds, a.duration, Path(a.out).resolve(), a.reuse, a.short)
     print(markdown(res))
