@@ -860,7 +860,8 @@ def test_the_representative_aged_pair_is_the_medoid_seeds_files() -> None:
 def test_aged_seeds_export_writes_each_study_best_under_the_seed_header(tmp_path: Path) -> None:
     """aged_seeds --export's writer: a real study named aged-1.3-seed1 (random sampler, three
     short trials of the aged walker, SQLite) gives aged-1.3-seed1.toml with its best trial's
-    values under the seed header, the study's trials and the stop rule's verdict."""
+    values under the seed header, the study's trials and the stop rule's verdict; with walk_s,
+    the header names the walk check."""
     sys.path.insert(0, str(REPO / "experiments"))
     import aged_seeds
     import optuna
@@ -886,3 +887,10 @@ def test_aged_seeds_export_writes_each_study_best_under_the_seed_header(tmp_path
     assert "study state: 3 trials (3 complete, 0 failed), not stopped by the rule" in text
     assert pr.load(f).reflex == pr.load(YOUNG_SEEDS[0]).with_values(
         **{k: v for k, v in study.best_params.items() if k in pr.load(f).reflex}).reflex
+    # --walk-check: the best trial that walks that long under the study's conditions, named so
+    [g] = aged_seeds.export([1], ["1.3"], None, storage, params_dir=tmp_path / "walked",
+                            walk_s=0.3)
+    head = g.read_text().split("[reflex]")[0]
+    assert head.startswith(aged_seeds.seed_header("1.3", 1))
+    assert "(the best that walks 0.3 s without falling" in head
+    assert "study state: 3 trials (3 complete, 0 failed)" in head
