@@ -589,8 +589,8 @@ def test_the_experiments_data_files_load_as_declared() -> None:
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
                 "young-1.3-lead.toml": {"lead_leg_hip_drive"},
                 "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
-    self_selected = [REPO / "experiments" / "params" / f"{a}-self-selected.toml"
-                     for a in ("young", "aged")]
+    self_selected = [REPO / "experiments" / "params" / f"{a}-self-selected{s}.toml"
+                     for a, s in (("young", ""), ("aged", ""), ("aged", "-seed2"))]
     files = sorted(f for f in (REPO / "experiments" / "params").glob("young-*.toml")
                    if f not in YOUNG_SEEDS + self_selected)
     assert {f.name for f in files} == set(declared)
@@ -811,17 +811,22 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
     assert not res.fell and speed > 0.5, (res.fall_reason, speed)
 
 
-def test_the_self_selected_aged_set_is_the_young_one_re_adapted_and_walks_60s() -> None:
-    """aged-self-selected.toml is the self-selected study re-adapted under the aged condition
-    from young-self-selected (same objective, model and space, no target speed); exported with
-    the walk check, it walks 60 s under the aged condition without a fall, above v_min."""
+@pytest.mark.parametrize("name, seed", [("aged-self-selected", 1),
+                                        ("aged-self-selected-seed2", 2)])
+def test_the_self_selected_aged_set_is_the_young_one_re_adapted_and_walks_60s(
+        name: str, seed: int) -> None:
+    """aged-self-selected.toml (and its optimiser seed 2) is the self-selected study re-adapted
+    under the aged condition from young-self-selected (same objective, model and space, no
+    target speed); exported with the walk check, it walks 60 s under the aged condition without
+    a fall, above v_min."""
     from geyer_env.controllers import params as pr
     from geyer_env.simulation import Simulation
     from geyer_env.summary import summarize
 
-    f = REPO / "experiments" / "params" / "aged-self-selected.toml"
+    f = REPO / "experiments" / "params" / f"{name}.toml"
     text, p = f.read_text(), pr.load(f)
-    assert "study 'aged-self-selected'" in text and "objective gait-self-selected" in text
+    assert f"study '{name}'" in text and "objective gait-self-selected" in text
+    assert f"conditions [aged], seed {seed}\n" in text
     assert "self-selected speed (v_min 0.5 m/s)" in text and "target speed 1." not in text
     assert "starting set 'young-self-selected'" in text and "conditions [aged]" in text
     assert "the best that walks 60 s without falling" in text

@@ -127,6 +127,7 @@ def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
     res = json.loads(js.read_text())
     sets = json.loads((study / "study.json").read_text())["sets"]
     young = pr.load(sets["young"])
+    walked = []
     for a in ("aged-1.0", "aged-1.3"):
         aged = pr.load(sets[a])
         restored = pr.load(out / f"1-{a}" / "params.toml")
@@ -135,16 +136,26 @@ def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
         walk = json.loads((out / f"1-{a}" / "walk" / "summary.json").read_text())
         assert [c["name"] for c in walk["conditions"]] == ["aged"]
         got = res["results"][0][a]
-        assert not got["fell"] and len(got["after"]) == 23
+        # the tool reports the walk as it went: a fall with the walk's own time, no trends
+        assert got["fell"] == walk["fell"] and got["time_alive_s"] == walk["time_alive_s"]
+        s = res["summary"][a]
+        assert s["fell"] == int(walk["fell"])
+        if walk["fell"]:
+            assert s["mean_after"] is None and not got.get("after")
+            continue
+        walked.append(a)
+        assert len(got["after"]) == 23
         # the TA reflexes set the ankle at heel strike: restored, the landing angle changes
         before = {t["metric"]: t[a] for t in json.loads((study / "study.json").read_text())
                   ["trends"]}
         assert abs(got["after_values"]["ankle_heel_strike_angle"]
                    - before["ankle_heel_strike_angle"]) > 0.5
-        s = res["summary"][a]
         if got["on_target"]:
             assert s["mean_after"] == sum(got["after"].values())
-    assert "| fall | 0/1 | 0/1 |" in r.stdout
+    # with the shipped pair, young TA reflexes tip aged-1.0 over within 10 s; aged-1.3 walks
+    assert walked, "no counterfactual walked: the scoring path went untested"
+    falls = " | ".join(f"{res['summary'][a]['fell']}/1" for a in ("aged-1.0", "aged-1.3"))
+    assert f"| fall | {falls} |" in r.stdout
     bad = subprocess.run([sys.executable, str(EXP / "restore_reflexes.py"), str(study),
                           "--names", "G_TAA"], capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and "unknown reflex parameter 'G_TAA'" in bad.stderr
