@@ -128,6 +128,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --export: the best trial whose set walks S seconds under the "
                         "study's conditions without falling (trials are walked best first; "
                         "those that fell are named in the header)")
+    r.add_argument("--header", default=None, metavar="FILE",
+                   help="with --export: a text file whose lines open the exported file's "
+                        "header as comments (what the set is, how to walk it, the search "
+                        "command), before the generated lines")
     a = sub.add_parser("study-archive", help="write a study to a JSON-lines archive that "
                        "study-restore turns back into a resumable study (for version control "
                        "or another machine)")
@@ -309,6 +313,9 @@ def cmd_study_report(args: argparse.Namespace) -> int:
         raise ConfigError("--budget applies to --export only")
     if args.walk_check is not None and args.export is None:
         raise ConfigError("--walk-check applies to --export only")
+    if args.header is not None and args.export is None:
+        raise ConfigError("--header applies to --export only")
+    preamble = "" if args.header is None else _read_header(args.header)
     if args.export is not None:  # first: a bad --budget is refused before anything is written
         import optuna
 
@@ -316,11 +323,27 @@ def cmd_study_report(args: argparse.Namespace) -> int:
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         path = export_best(load_existing(args.study, args.storage), args.export,
-                           budget=args.budget, walk_s=args.walk_check)
+                           budget=args.budget, walk_s=args.walk_check, preamble=preamble)
         print(f"best parameters written to {path}")
     out = write_report(args.study, storage=args.storage, out=args.out)
     print(f"report of study {args.study} in {out}")
     return 0
+
+
+def _read_header(path: str) -> str:
+    """The text of ``study-report --header FILE`` (UTF-8), refused with a one-line error when
+    the file is missing, not text or empty."""
+    from geyer_env.errors import ConfigError
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"--header {path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"--header {path}: not a readable UTF-8 text file ({e})") from None
+    if not text.strip():
+        raise ConfigError(f"--header {path}: the file is empty")
+    return text
 
 
 def cmd_study_archive(args: argparse.Namespace) -> int:

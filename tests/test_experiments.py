@@ -577,6 +577,49 @@ def test_the_young_seed_optima_share_model_objective_and_budget_and_each_walk_1_
         assert not res.fell and abs(speed - 1.3) < 0.05, (p.name, res.fall_reason, speed)
 
 
+def test_self_selected_terms_bins_the_archived_trials_by_speed(tmp_path: Path) -> None:
+    """self_selected_terms.py on the committed young-self-selected archive: every trial that
+    walked its 20 s has fitness = alive - the penalties it records (the terms are the fitness'
+    decomposition); the speed bins hold those trials and the study's best; and the measured
+    trade-off: the cost-of-transport term falls with speed while the per-time terms rise."""
+    sys.path.insert(0, str(REPO / "experiments"))
+    import self_selected_terms as sst
+
+    _, walking = sst.walking_trials(REPO / "experiments/studies/young-self-selected.jsonl")
+    assert len(walking) > 1000
+    for t in walking:
+        penalties = sum(t["terms"][k] for k in sst.PENALTIES)
+        assert t["terms"]["alive"] == pytest.approx(100.0)
+        assert t["terms"]["alive"] - penalties == pytest.approx(t["value"], abs=1e-6)
+    r = run("self_selected_terms.py", "--studies", "young-self-selected", "--out",
+            str(tmp_path / "o"), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    rec = json.loads((tmp_path / "o" / "terms_by_speed.json").read_text())["studies"][0]
+    assert (tmp_path / "o" / "terms_by_speed.png").stat().st_size > 10_000
+    bins = rec["bins"]
+    assert sum(b["n"] for b in bins) <= rec["walking_trials"] == len(walking)
+    best = max(walking, key=lambda t: t["value"])
+    assert rec["best"]["value"] == best["value"]
+    assert max(b["best_fitness"] for b in bins) == best["value"]
+    # re-scored as run, the best trial is the study's own best; with the cost of transport
+    # alone, a trial scores alive - effort - speed
+    assert rec["rescored"]["as run"]["best_trial"] == best["number"]
+    alone = rec["rescored"]["cost of transport alone"]
+    top = next(t for t in walking if t["number"] == alone["best_trial"])
+    assert sst.rescore(top, None) == max(100.0 - t["terms"]["effort"] - t["terms"]["speed"]
+                                         for t in walking)
+    for b in bins:
+        inside = [t for t in walking if b["speed_lo_m_s"] <= t["speed"] < b["speed_hi_m_s"]]
+        assert b["n"] == len(inside) >= sst.MIN_BIN
+    effort = [b["mean_points"]["effort"] for b in bins]
+    assert all(a > b for a, b in zip(effort, effort[1:], strict=False)), effort
+    assert bins[-1]["per_time_points"] > bins[0]["per_time_points"] + (effort[0] - effort[-1])
+    bad = run("self_selected_terms.py", "--studies", "no-such-study", "--out",
+              str(tmp_path / "x"), cwd=tmp_path)
+    assert bad.returncode != 0 and "no-such-study.jsonl" in bad.stderr
+    assert not (tmp_path / "x").exists()
+
+
 def test_the_experiments_data_files_load_as_declared() -> None:
     """Every start set, search space and condition file the experiments cite is valid and
     says what its header says it changes."""
@@ -589,8 +632,8 @@ def test_the_experiments_data_files_load_as_declared() -> None:
                 "young-1.3-retraction.toml": {"swing_retraction_drive"},
                 "young-1.3-lead.toml": {"lead_leg_hip_drive"},
                 "young-1.3-hamrect.toml": {"ham_hfl_rectified", "G_HFL"}}
-    self_selected = [REPO / "experiments" / "params" / f"{a}-self-selected{s}.toml"
-                     for a, s in (("young", ""), ("aged", ""), ("aged", "-seed2"))]
+    self_selected = [REPO / "experiments" / "params" / f"{a}-self-selected.toml"
+                     for a in ("young", "aged")]
     files = sorted(f for f in (REPO / "experiments" / "params").glob("young-*.toml")
                    if f not in YOUNG_SEEDS + self_selected)
     assert {f.name for f in files} == set(declared)
@@ -792,8 +835,8 @@ def test_aged_seeds_short_scores_the_trends_over_the_three_seed_pairs(tmp_path: 
 
 def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min() -> None:
     """young-self-selected.toml is the study of the self-selected objective (no target speed in
-    its header, v_min 0.5 m/s) from young-1.3 on the same model; it walks 20 s without a fall
-    above v_min, at a speed of its own choosing."""
+    its header, v_min 0.5 m/s) from young-1.3 on the same model, run until the stop rule
+    stopped it; it walks 60 s without a fall above v_min, at a speed of its own choosing."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
     from geyer_env.simulation import Simulation
@@ -803,34 +846,49 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
     text, p = f.read_text(), pr.load(f)
     assert "study 'young-self-selected'" in text and "objective gait-self-selected" in text
     assert "self-selected speed (v_min 0.5 m/s)" in text and "target speed 1.3" not in text
-    assert "starting set 'young-1.3'" in text and "best of its first" in text
+    assert "starting set 'young-1.3'" in text and "stopped by the rule" in text
+    assert "the best that walks 60 s without falling" in text
     assert p.options == pr.load("young-1.3").options
-    sim = Simulation(p, task=Task(duration=20.0, objective="gait-self-selected"))
-    res = sim.run(20.0, record=True, record_every=20)
+    sim = Simulation(p, task=Task(duration=60.0, objective="gait-self-selected"))
+    res = sim.run(60.0, record=True, record_every=20)
     speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
     assert not res.fell and speed > 0.5, (res.fall_reason, speed)
 
 
-@pytest.mark.parametrize("name, seed", [("aged-self-selected", 1),
-                                        ("aged-self-selected-seed2", 2)])
+def _archived_start(study: str) -> dict:
+    """The reflex values a study started from, as its committed archive's header holds them."""
+    with (REPO / "experiments" / "studies" / f"{study}.jsonl").open() as f:
+        return json.loads(f.readline())["user_attrs"]["start_reflex"]
+
+
+@pytest.mark.parametrize("aged, study, seed, young", [
+    ("experiments/params/aged-self-selected.toml", "aged-self-selected-v2", 1,
+     "experiments/params/young-self-selected.toml"),
+    ("experiments/self_selected/aged-self-selected-from-2000.toml", "aged-self-selected", 1,
+     "experiments/self_selected/young-self-selected-2000.toml"),
+    ("experiments/self_selected/aged-self-selected-from-2000-seed2.toml",
+     "aged-self-selected-seed2", 2, "experiments/self_selected/young-self-selected-2000.toml")])
 def test_the_self_selected_aged_set_is_the_young_one_re_adapted_and_walks_60s(
-        name: str, seed: int) -> None:
-    """aged-self-selected.toml (and its optimiser seed 2) is the self-selected study re-adapted
-    under the aged condition from young-self-selected (same objective, model and space, no
-    target speed); exported with the walk check, it walks 60 s under the aged condition without
-    a fall, above v_min."""
+        aged: str, study: str, seed: int, young: str) -> None:
+    """The shipped aged-self-selected.toml is the self-selected study re-adapted under the aged
+    condition from the shipped (converged) young-self-selected set, and the two kept earlier
+    aged sets from the young set of the first 2,000 trials (same objective, model and space,
+    no target speed): each study's archive starts from exactly that young file's values; each
+    set, exported with the walk check, walks 60 s under the aged condition without a fall,
+    above v_min."""
     from geyer_env.controllers import params as pr
     from geyer_env.simulation import Simulation
     from geyer_env.summary import summarize
 
-    f = REPO / "experiments" / "params" / f"{name}.toml"
+    f = REPO / aged
     text, p = f.read_text(), pr.load(f)
-    assert f"study '{name}'" in text and "objective gait-self-selected" in text
-    assert f"conditions [aged], seed {seed}\n" in text
+    assert f"study '{study}'" in text and "objective gait-self-selected" in text
+    assert f"conditions [aged], seed {seed}\n" in text and "stopped by the rule" in text
     assert "self-selected speed (v_min 0.5 m/s)" in text and "target speed 1." not in text
-    assert "starting set 'young-self-selected'" in text and "conditions [aged]" in text
     assert "the best that walks 60 s without falling" in text
-    assert p.options == pr.load(REPO / "experiments/params/young-self-selected.toml").options
+    start = pr.load(REPO / young)
+    assert p.options == start.options
+    assert _archived_start(study) == start.to_dict()["reflex"]
     sim = Simulation(p, conditions=["aged"])
     res = sim.run(60.0, record=True, record_every=20)
     speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]

@@ -382,6 +382,36 @@ def test_study_report_walk_check_exports_the_best_trial_that_does_not_fall(rando
     assert not bad.exists() and not (tmp_path / "repx").exists()
 
 
+def test_study_report_header_file_opens_the_exported_header(random_study, tmp_path):
+    """--export --header FILE: the file's lines (with or without a leading '#') open the
+    exported file's comments, the generated header follows unchanged and the set reads back
+    to the same values; a missing or empty header file, or --header without --export, is a
+    one-line error and nothing is written."""
+    storage = f"sqlite:///{random_study / 'runs' / 'studies' / 'walk.db'}"
+    plain = tmp_path / "plain.toml"
+    assert main(["study-report", "walk", "--storage", storage, "--out", str(tmp_path / "r0"),
+                 "--export", str(plain)]) == 0
+    head = tmp_path / "head.txt"
+    head.write_text("walk-1: the set of this test, walk it with --condition none\n"
+                    "# Search: geyer-gait optimize --study walk\n\n", encoding="utf-8")
+    out = tmp_path / "h.toml"
+    assert main(["study-report", "walk", "--storage", storage, "--out", str(tmp_path / "r1"),
+                 "--export", str(out), "--header", str(head)]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[:2] == ["# walk-1: the set of this test, walk it with --condition none",
+                         "# Search: geyer-gait optimize --study walk"]
+    assert lines[2:] == plain.read_text().splitlines()
+    assert pr.load(out).reflex == pr.load(plain).reflex
+    empty = tmp_path / "empty.txt"
+    empty.write_text(" \n")
+    bad = tmp_path / "bad.toml"
+    for header, export in ((tmp_path / "missing.txt", True), (empty, True), (head, False)):
+        args = ["study-report", "walk", "--storage", storage, "--out", str(tmp_path / "rx"),
+                "--header", str(header)] + (["--export", str(bad)] if export else [])
+        assert main(args) == 2
+    assert not bad.exists() and not (tmp_path / "rx").exists()
+
+
 @pytest.mark.parametrize("sampler", ["gbrt-ei", "cmaes", "tpe"])
 def test_short_study_per_sampler_resumes_to_the_new_total(tmp_path, sampler):
     r = cli(*optimize_args("s", sampler, 3), cwd=tmp_path)

@@ -936,10 +936,13 @@ def trial_params(study: optuna.Study, trial: FrozenTrial,
 
 
 def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | None = None,
-                budget: int | None = None, walk_s: float | None = None) -> Path:
+                budget: int | None = None, walk_s: float | None = None,
+                preamble: str = "") -> Path:
     """Write the best trial's parameters as a TOML file that ``simulate --params`` reads
     (``budget``: the best of the first ``budget`` trials; ``walk_s``: the best that walks that
-    long without falling; see :func:`best_params`)."""
+    long without falling; see :func:`best_params`). ``preamble``: lines written as comments
+    before the generated header (what the set is for, how to walk it; a leading ``#`` on a
+    line is kept as one)."""
     params, best, fell = best_params(study, start, budget, walk_s)
     a = study.user_attrs
     gm = {**Task().gait_measure_record(), **{k: a[k] for k, _, _ in GAIT_MEASURE_FIELDS if k in a}}
@@ -963,6 +966,9 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               "conditions ["
               + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}\n"
               + state_text(study))
+    lines = [re.sub(r"^#\s?", "", line) for line in preamble.strip("\n").splitlines()]
+    if lines:
+        header = "\n".join(lines) + "\n" + header
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(params.to_toml(header))
     pr.load(path)  # it must read back
