@@ -56,19 +56,19 @@ RESCORINGS = {"as run": (), "activation per distance": ("activation",),
 def walking_trials(archive: Path) -> tuple[dict, list[dict]]:
     """(the study's header, its complete trials that walked the whole evaluation without a
     fall or cut-off): each trial as {number, value, speed [m/s], terms {name: points}}."""
-    with archive.open(encoding="utf-8") as f:
-        header = json.loads(f.readline())
-        duration = float(header["user_attrs"]["duration_s"])
-        out = []
-        for line in f:
-            t = json.loads(line)
-            a = t.get("user_attrs", {})
-            if t.get("state") != "COMPLETE" or "self_selected" not in a or "terms" not in a:
-                continue
-            if a.get("fell") or a.get("cut_off") or a["time_alive_s"] < duration - 1e-6:
-                continue
-            out.append({"number": t["number"], "value": t["value"],
-                        "speed": a["self_selected"]["mean_speed_m_s"], "terms": a["terms"]})
+    from geyer_env.optimize.archive import read_archive
+
+    header, rows = read_archive(archive)  # checked: a malformed archive is a one-line error
+    duration = float(header["user_attrs"]["duration_s"])
+    out = []
+    for t in rows:
+        a = t.get("user_attrs", {})
+        if t.get("state") != "COMPLETE" or "self_selected" not in a or "terms" not in a:
+            continue
+        if a.get("fell") or a.get("cut_off") or a["time_alive_s"] < duration - 1e-6:
+            continue
+        out.append({"number": t["number"], "value": t["value"],
+                    "speed": a["self_selected"]["mean_speed_m_s"], "terms": a["terms"]})
     return header, out
 
 
