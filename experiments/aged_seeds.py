@@ -8,7 +8,8 @@ experiments/aged_seeds.md.
 
     python experiments/aged_seeds.py [--seeds 1 2 3] [--speeds 1.3 1.0] [--duration 60]
         [--out runs/aged_seeds] [--reuse] [--short] [--ship]
-        [--export [--budget N] [--walk-check S] [--storage-dir runs/studies]]
+        [--export [--budget N] [--walk-check S] [--storage-dir runs/studies]
+                  [--study-suffix SUFFIX]]
 
 For each seed S it walks ``experiments/params/young-1.3-seedS.toml`` (run ``young-seedS``) and
 ``experiments/params/aged-V-seedS.toml`` under the aged condition (run ``aged-V-seedS``) with
@@ -159,27 +160,35 @@ def representative(out: Path, seeds: list[int], speeds: list[str]) -> dict:
             "summed_rmse_deg": {str(s): dist[s] for s in seeds}, "seed": best}
 
 
-def seed_header(v: str, seed: int) -> str:
-    """Where experiments/params/aged-V-seedS.toml comes from; the export's own header (the
-    trial, its fitness, the study's trials and the stop rule's verdict) follows it."""
+def seed_header(v: str, seed: int, suffix: str = "",
+                young: str | None = None) -> str:
+    """Where experiments/params/aged-V-seedS.toml comes from (study aged-V-seedS``suffix``,
+    started from the young file ``young``, default experiments/params/young-1.3-seedS.toml);
+    the export's own header (the trial, its fitness, the study's trials and the stop rule's
+    verdict) follows it."""
+    study = f"aged-{v}-seed{seed}{suffix}"
+    young = young or f"experiments/params/young-1.3-seed{seed}.toml"
+    if Path(young).is_absolute() and Path(young).resolve().is_relative_to(REPO):
+        young = str(Path(young).resolve().relative_to(REPO))
     return (f"# aged-{v}-seed{seed}: young-1.3-seed{seed} re-adapted to the aged muscles "
             "(Thelen 2003, walk it with\n# --condition aged; issue 18 item 1) at "
             f"{v} m/s, with the young seeds' objective, model variant and\n# space "
-            f"(experiments/aged_seeds.md). Search: geyer-gait optimize --study aged-{v}-seed{seed}"
+            f"(experiments/aged_seeds.md). Search: geyer-gait optimize --study {study}"
             " --sampler cmaes\n#   --trials 30000 --duration 20 --target-speed "
             f"{v} --objective gait --seed {seed} --condition aged\n#   --params "
-            f"experiments/params/young-1.3-seed{seed}.toml --space local-rf-bfsh\n"
+            f"{young} --space local-rf-bfsh\n"
             "#   --converge-window 1300 --converge-tol 0.01 (archive: "
-            f"experiments/studies/aged-{v}-seed{seed}.jsonl)\n")
+            f"experiments/studies/{study}.jsonl)\n")
 
 
 def export(seeds: list[int], speeds: list[str], budget: int | None,
            storage_dir: Path, params_dir: Path = PARAMS,
-           walk_s: float | None = None) -> list[Path]:
-    """Write ``params_dir``/aged-V-seedS.toml from study aged-V-seedS (SQLite storage
-    ``storage_dir``/aged-V-seedS.db): its best trial (of its first ``budget`` trials when
-    given; the best that walks ``walk_s`` seconds without falling when given) under
-    :func:`seed_header`."""
+           walk_s: float | None = None, suffix: str = "") -> list[Path]:
+    """Write ``params_dir``/aged-V-seedS.toml from study aged-V-seedS``suffix`` (SQLite storage
+    ``storage_dir``/aged-V-seedS``suffix``.db): its best trial (of its first ``budget`` trials
+    when given; the best that walks ``walk_s`` seconds without falling when given) under
+    :func:`seed_header`, which names the young file the study started from (its
+    ``params_source``)."""
     import optuna
 
     from geyer_env.optimize.study import export_best, load_existing
@@ -188,11 +197,12 @@ def export(seeds: list[int], speeds: list[str], budget: int | None,
     out = []
     for v in speeds:
         for s in seeds:
-            name = f"aged-{v}-seed{s}"
+            name = f"aged-{v}-seed{s}{suffix}"
             study = load_existing(name, f"sqlite:///{storage_dir / name}.db")
-            dst = params_dir / f"{name}.toml"
+            dst = params_dir / f"aged-{v}-seed{s}.toml"
             tmp = export_best(study, dst.with_suffix(".tmp"), budget=budget, walk_s=walk_s)
-            dst.write_text(seed_header(v, s) + tmp.read_text())
+            young = study.user_attrs.get("params_source")
+            dst.write_text(seed_header(v, s, suffix, young) + tmp.read_text())
             tmp.unlink()
             out.append(dst)
     return out
@@ -276,14 +286,19 @@ def main(argv: list[str] | None = None) -> int:
                         "study's conditions without falling")
     p.add_argument("--storage-dir", default="runs/studies",
                    help="with --export: the folder of the studies' SQLite files")
+    p.add_argument("--study-suffix", default="", metavar="SUFFIX",
+                   help="with --export: read the studies aged-V-seedS<SUFFIX> (e.g. '-cont', "
+                        "the re-adaptations of the converged young seeds)")
     a = p.parse_args(argv)
     if a.budget is not None and not a.export:
         p.error("--budget applies to --export only")
     if a.walk_check is not None and not a.export:
         p.error("--walk-check applies to --export only")
+    if a.study_suffix and not a.export:
+        p.error("--study-suffix applies to --export only")
     if a.export:
         for dst in export(a.seeds, a.speeds, a.budget, Path(a.storage_dir).resolve(),
-                          walk_s=a.walk_check):
+                          walk_s=a.walk_check, suffix=a.study_suffix):
             print(f"wrote {dst}")
     res = run(a.seeds, a.speeds, a.duration, Path(a.out).resolve(), a.reuse, a.short)
     print(markdown(res))

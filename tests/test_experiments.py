@@ -957,3 +957,18 @@ def test_aged_seeds_export_writes_each_study_best_under_the_seed_header(tmp_path
     assert head.startswith(aged_seeds.seed_header("1.3", 1))
     assert "(the best that walks 0.3 s without falling" in head
     assert "study state: 3 trials (3 complete, 0 failed)" in head
+    # --study-suffix: the same study under the name aged-1.3-seed1-cont writes aged-1.3-seed1.toml
+    # under a header naming that study and the young file it started from
+    optuna.copy_study(from_study_name="aged-1.3-seed1",
+                      from_storage=f"sqlite:///{storage / 'aged-1.3-seed1.db'}",
+                      to_storage=f"sqlite:///{storage / 'aged-1.3-seed1-cont.db'}",
+                      to_study_name="aged-1.3-seed1-cont")
+    [h] = aged_seeds.export([1], ["1.3"], None, storage, params_dir=tmp_path / "cont",
+                            suffix="-cont")
+    assert h == tmp_path / "cont" / "aged-1.3-seed1.toml"
+    head = h.read_text().split("[reflex]")[0]
+    assert head.startswith(aged_seeds.seed_header("1.3", 1, "-cont"))
+    assert "--study aged-1.3-seed1-cont " in head and "aged-1.3-seed1-cont.jsonl" in head
+    assert "--params experiments/params/young-1.3-seed1.toml " in head
+    assert "Best trial of study 'aged-1.3-seed1-cont'" in head
+    assert pr.load(h).reflex == pr.load(f).reflex
