@@ -28,6 +28,11 @@ import json
 import math
 from pathlib import Path
 
+# V_REF: the speed [m/s] at which a per-distance charge equals the per-time one in the
+# re-scoring (Table I's gait, on which the head and activation weights were calibrated), the
+# same figure as the objective gait-self-selected-per-distance's v_ref
+from geyer_env.fitness import V_REF
+
 REPO = Path(__file__).resolve().parent.parent
 ARCHIVES = REPO / "experiments" / "studies"
 #: the self-selected studies with committed archives (experiments/studies/NAME.jsonl)
@@ -41,10 +46,6 @@ PER_TIME = ("limit_knee", "limit_ankle", "grf", "head", "activation")
 BIN, BIN_LO, BIN_HI = 0.1, 0.5, 1.7
 #: fewest trials for a bin's means to be reported
 MIN_BIN = 5
-#: the speed [m/s] at which a per-distance charge equals the per-time one in the re-scoring:
-#: Table I's (``default``) gait, 1.37 m/s over 60 s (experiments/human_gait.md), on which the
-#: head and activation weights were calibrated (controllers/objectives/gait.toml)
-V_REF = 1.37
 #: re-scorings of the sampled trials: name -> the per-time terms charged per distance instead
 #: (x v_ref / v), or None: the cost of transport and the speed term alone
 RESCORINGS = {"as run": (), "activation per distance": ("activation",),

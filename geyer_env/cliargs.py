@@ -41,7 +41,8 @@ def _add_objective_args(p: argparse.ArgumentParser) -> None:
                         "GRF above 1.5 BW, head acceleration, cubed activation; sources in "
                         "controllers/objectives/gait.toml), 'gait-self-selected' (the same with "
                         "no target speed: cost per distance, a minimum speed v_min only; no "
-                        "--target-speed) or an objective TOML file")
+                        "--target-speed), 'gait-self-selected-per-distance' (that with the "
+                        "cubed activation charged per distance too) or an objective TOML file")
     p.add_argument("--effort", choices=EFFORTS, default=None,
                    help="effort term of the fitness (default: the objective's; thesis: force): "
                         "the thesis' muscle-force sum, a metabolic model, Umberger 2003 / Wang "

@@ -26,11 +26,13 @@ Observation
 Reward
     :func:`geyer_env.fitness.step_reward`; the episode return is the gait fitness (100 is the
     unreachable best). ``objective`` names its weights (``"thesis"``, the default,
-    ``"gait"``, the predictive gait objective, or ``"gait-self-selected"``, the same with no
-    target speed; geyer_env.fitness); a weight given explicitly overrides the objective's. In
+    ``"gait"``, the predictive gait objective, ``"gait-self-selected"``, the same with no
+    target speed, or ``"gait-self-selected-per-distance"``, that with the activation charged
+    per distance; geyer_env.fitness); a weight given explicitly overrides the objective's. In
     the self-selected speed mode ``target_speed`` is not used (the speed term penalises a walk
     below ``v_min`` only) and the effort is a cost per distance paid once, in the reward of the
-    episode's last step (terminated or truncated): the env's summed rewards then equal
+    episode's last step (terminated or truncated; with activation per distance that step's
+    ``penalty_gait`` carries the activation too): the env's summed rewards then equal
     :class:`~geyer_env.simulation.Simulation`'s return. ``info`` carries the step's terms by
     name (``reward_alive``, ``penalty_speed``, ``penalty_effort``, ``penalty_gait``), the
     episode's sums of every term so far (``fitness_terms``) and the gait state.
@@ -59,7 +61,7 @@ from geyer_env.controllers import params as pr
 from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import Task, end_episode, terms_record
+from geyer_env.fitness import TERMS, Task, end_episode, terms_record
 from geyer_env.model import diverged, load_biped
 from geyer_env.pipeline import no_stage_timers
 from geyer_env.simulation import Simulation
@@ -259,9 +261,13 @@ class WalkerEnv(gym.Env):
             if terminated or truncated:
                 break
         if (terminated or truncated) and self.task.self_selected:
-            eff = end_episode(self._task_vec, s.terms, s.dt)  # once: the cost per distance
+            act0 = s.terms[TERMS.index("activation")]
+            # once: the cost per distance (and, per distance, the activation)
+            eff = end_episode(self._task_vec, s.terms, s.dt)
+            act = s.terms[TERMS.index("activation")] - act0
             reward = reward - eff
-            terms[2] += eff
+            terms[2] += eff - act
+            terms[3] += act
         return s.obs.copy(), reward, terminated, truncated, self._info(tuple(terms))
 
     def _info(self, reward_terms: tuple[float, ...]) -> dict[str, Any]:

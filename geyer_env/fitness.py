@@ -48,11 +48,19 @@ Speed modes (``speed_mode``; the bracket above is ``"target"``, the default). In
   (t_alive = T) this is ``100 w_effort`` times the cost of transport (SCONE's
   ``use_cost_of_transport``). Only a metabolic effort (``umberger``, ``wang``) has a cost per
   distance: a force or activation effort in this mode is refused (ConfigError);
-* every other term (limits, GRF, head, activation, alive) is unchanged, per unit time.
+* every other term (limits, GRF, head, activation, alive) is unchanged, per unit time, unless
+  ``activation_per = "distance"``: then the mean cubed activation is charged per distance too,
+  once at the end like the effort: ``100 * (t_alive / T) * w_activation * v_ref * A / d``,
+  A = sum alpha dt [s] over the episode and d floored as above. At a mean speed of ``v_ref``
+  this equals the per-time charge; walking at v it is that charge times v_ref / v (SCONE's
+  gait measures charge their cubed activation per distance: ``use_cost_of_transport``).
+  ``v_ref`` [m/s] is the speed on which w_activation was calibrated (Table I's gait, 1.37 m/s;
+  controllers/objectives/gait.toml), a figure of the model, not a human one.
 
-The kernel accumulates E / (m g), d and the steps alive in the episode's term array (slots
-``ACC_*`` after the ``TERMS``); :func:`end_episode` adds the terminal effort once, where the
-episode ends (Simulation.run, the env's last step), so both give the same return.
+The kernel accumulates E / (m g), d, the steps alive and (activation per distance) A in the
+episode's term array (slots ``ACC_*`` after the ``TERMS``); :func:`end_episode` adds the
+terminal charges once, where the episode ends (Simulation.run, the env's last step), so both
+give the same return.
 """
 
 from __future__ import annotations
@@ -68,7 +76,7 @@ from geyer_env.compiled import step_jit
 # Layout of the task vector handed to the kernel.
 (T_TARGET_SPEED, T_DURATION, T_W_SPEED, T_W_EFFORT, T_EFFORT_KIND, T_POWER_NORM, T_BODY_MASS,
  T_W_LIMIT, T_W_GRF, T_GRF_MAX, T_BODY_WEIGHT, T_W_HEAD, T_HEAD_HEIGHT, T_W_ANKLE_LIMIT,
- T_W_ACTIVATION, T_SPEED_MODE, T_V_MIN) = range(17)
+ T_W_ACTIVATION, T_SPEED_MODE, T_V_MIN, T_ACTIVATION_PER, T_V_REF) = range(19)
 #: Effort terms: the thesis' muscle-force proxy, a metabolic model (geyer_env.metabolics), or
 #: the mean squared / cubed activation.
 EFFORTS = ("force", "umberger", "wang", "activation2", "activation3")
@@ -87,27 +95,37 @@ GAIT_MEASURE_FIELDS = (("w_limit", "w_limit", "--limit-penalty"),
 TERMS = ("alive", "speed", "effort", "limit_knee", "limit_ankle", "grf", "head", "activation")
 #: Slots after the TERMS in the episode's term array, used in the self-selected speed mode only:
 #: sum of E_dot / (m g) dt [m], sum of v dt [m], steps alive, the return before the last step
-#: (Simulation.run, so that its return equals the env's summed rewards exactly), terminal applied.
-ACC_ENERGY, ACC_DISTANCE, ACC_STEPS, ACC_PREV_TOTAL, ACC_ENDED = range(len(TERMS), len(TERMS) + 5)
+#: (Simulation.run, so that its return equals the env's summed rewards exactly), terminal applied,
+#: sum of the mean cubed activation alpha dt [s] (activation per distance only).
+(ACC_ENERGY, ACC_DISTANCE, ACC_STEPS, ACC_PREV_TOTAL, ACC_ENDED,
+ ACC_ACTIVATION) = range(len(TERMS), len(TERMS) + 6)
 #: Length of the episode's term array (Simulation.terms).
-N_ACC = len(TERMS) + 5
+N_ACC = len(TERMS) + 6
 #: Speed modes of the fitness (module docstring): the thesis' target speed, or none.
 SPEED_MODES = ("target", "self_selected")
 #: The default minimum speed of the self-selected mode [m/s] (not used in target mode).
 V_MIN = 0.5
+#: How the mean cubed activation is charged: per unit time (every objective's default) or, in
+#: the self-selected mode only, per distance travelled (module docstring).
+ACTIVATION_PER = ("time", "distance")
+#: The default speed [m/s] at which a per-distance activation charge equals the per-time one:
+#: Table I's (``default``) gait over 60 s, on which w_activation was calibrated (gait.toml).
+V_REF = 1.37
 #: The head point's default height above the hip along the HAT [m]: a 1.80 m walker's head
 #: centre at about 1.65 m over a hip at 1.00 m (GH10's HAT is 0.80 m long).
 HEAD_HEIGHT = 0.65
 #: The named objectives shipped in controllers/objectives.
-OBJECTIVES = ("thesis", "gait", "gait-self-selected")
+OBJECTIVES = ("thesis", "gait", "gait-self-selected", "gait-self-selected-per-distance")
 #: The Task fields an objective file sets, with their allowed ranges (None: a name).
 WEIGHT_RANGES = {"w_speed": (0.0, 100.0), "effort": None, "w_effort": (0.0, 100.0),
                  "w_limit": (0.0, 100.0), "w_ankle_limit": (0.0, 100.0),
                  "w_grf": (0.0, 100.0), "grf_max": (0.5, 10.0), "w_head": (0.0, 100.0),
                  "head_height": (0.0, 0.8), "w_activation": (0.0, 100.0),
-                 "speed_mode": None, "v_min": (0.1, 2.0)}
+                 "speed_mode": None, "v_min": (0.1, 2.0), "activation_per": None,
+                 "v_ref": (0.1, 3.0)}
 #: The fields an objective file may leave out, with their defaults (every other one it sets).
-OPTIONAL_FIELDS = {"speed_mode": "target", "v_min": V_MIN}
+OPTIONAL_FIELDS = {"speed_mode": "target", "v_min": V_MIN, "activation_per": "time",
+                   "v_ref": V_REF}
 #: The efforts that have a cost per distance (the self-selected mode's effort).
 METABOLIC_EFFORTS = ("umberger", "wang")
 
@@ -155,10 +173,14 @@ def _load_objective(name: str) -> tuple[dict, dict]:
     if weights["speed_mode"] not in SPEED_MODES:
         raise ConfigError(f"{path}: objective.speed_mode = {weights['speed_mode']!r} is not one "
                           f"of: {', '.join(SPEED_MODES)}")
-    lo, hi = WEIGHT_RANGES["v_min"]
-    if not (math.isfinite(weights["v_min"]) and lo <= weights["v_min"] <= hi):
-        raise ConfigError(f"{path}: objective.v_min = {weights['v_min']:g} m/s is outside its "
-                          f"allowed range [{lo:g}, {hi:g}] m/s")
+    if weights["activation_per"] not in ACTIVATION_PER:
+        raise ConfigError(f"{path}: objective.activation_per = {weights['activation_per']!r} is "
+                          f"not one of: {', '.join(ACTIVATION_PER)}")
+    for key in ("v_min", "v_ref"):
+        lo, hi = WEIGHT_RANGES[key]
+        if not (math.isfinite(weights[key]) and lo <= weights[key] <= hi):
+            raise ConfigError(f"{path}: objective.{key} = {weights[key]:g} m/s is outside its "
+                              f"allowed range [{lo:g}, {hi:g}] m/s")
     sources = data.get("sources", {})
     if not isinstance(sources, dict) or not all(isinstance(v, str) for v in sources.values()):
         raise ConfigError(f"{path}: [sources] must map field names to strings")
@@ -181,7 +203,9 @@ class Task:
     ``speed_mode``: "target" (the thesis' speed term and the effort at ``target_speed``) or
     "self_selected" (no target speed: ``target_speed`` is not used, the speed term penalises a
     walk below ``v_min`` [m/s] only, and the effort, which must be metabolic, is a cost per
-    distance; module docstring).
+    distance; module docstring). ``activation_per``: "time" or, self-selected only,
+    "distance" (the mean cubed activation charged per distance, equal to the per-time charge at
+    ``v_ref`` [m/s]).
     """
 
     target_speed: float = 1.3   # m/s
@@ -199,6 +223,8 @@ class Task:
     w_activation: float | None = None
     speed_mode: str | None = None
     v_min: float | None = None          # m/s, the self-selected mode's minimum speed
+    activation_per: str | None = None   # "time" or "distance" (self-selected only)
+    v_ref: float | None = None          # m/s, activation per distance: equal to per time at it
 
     def __post_init__(self) -> None:
         from geyer_env.errors import ConfigError
@@ -216,6 +242,12 @@ class Task:
             raise ConfigError(f"effort = {self.effort!r} has no cost per distance: speed_mode = "
                               "'self_selected' takes a metabolic effort, one of: "
                               f"{', '.join(METABOLIC_EFFORTS)}")
+        if self.activation_per not in ACTIVATION_PER:
+            raise ConfigError(f"activation_per = {self.activation_per!r} is not one of: "
+                              f"{', '.join(ACTIVATION_PER)}")
+        if self.activation_per == "distance" and not self.self_selected:
+            raise ConfigError("activation_per = 'distance' needs speed_mode = 'self_selected' "
+                              "(a target-speed objective charges activation per unit time)")
         for name, rng in WEIGHT_RANGES.items():
             if rng is None:
                 continue
@@ -232,10 +264,15 @@ class Task:
     def speed_record(self) -> dict:
         """The speed mode as summary.json and a study store it: ``speed_mode``, ``v_min_m_s``
         (None in target mode, where no minimum speed acts) and ``target_speed_m_s`` (None in
-        the self-selected mode: no target speed)."""
+        the self-selected mode: no target speed); with activation per distance also
+        ``activation_per`` and ``v_ref_m_s`` (absent otherwise: records from before the field
+        read as "time")."""
         ss = self.self_selected
-        return {"speed_mode": self.speed_mode, "v_min_m_s": self.v_min if ss else None,
-                "target_speed_m_s": None if ss else self.target_speed}
+        rec = {"speed_mode": self.speed_mode, "v_min_m_s": self.v_min if ss else None,
+               "target_speed_m_s": None if ss else self.target_speed}
+        if self.activation_per != "time":
+            rec.update(activation_per=self.activation_per, v_ref_m_s=self.v_ref)
+        return rec
 
     def weights(self) -> dict:
         """Every weight of the fitness (the objective's fields, resolved)."""
@@ -261,7 +298,8 @@ class Task:
                          body_mass * g if ss else body_mass * g * self.target_speed, body_mass,
                          self.w_limit, self.w_grf, self.grf_max, body_mass * g,
                          self.w_head, self.head_height, self.w_ankle_limit, self.w_activation,
-                         float(SPEED_MODES.index(self.speed_mode)), self.v_min])
+                         float(SPEED_MODES.index(self.speed_mode)), self.v_min,
+                         float(ACTIVATION_PER.index(self.activation_per)), self.v_ref])
 
 
 def target_speed_for(objective: str, target_speed: float | None, flag: str = "--target-speed",
@@ -305,11 +343,16 @@ def self_selected_record(sums: np.ndarray, task: Task, dt: float, body_mass: flo
     t = float(sums[ACC_STEPS]) * dt
     d = float(sums[ACC_DISTANCE])
     floor = task.v_min * t
-    return {"metabolic_energy_J": float(sums[ACC_ENERGY]) * body_mass * g,
-            "hip_distance_m": d, "time_alive_s": t,
-            "cost_of_transport": float(sums[ACC_ENERGY]) / max(d, floor) if t > 0 else 0.0,
-            "mean_speed_m_s": d / t if t > 0 else 0.0,
-            "distance_floored": bool(d < floor)}
+    rec = {"metabolic_energy_J": float(sums[ACC_ENERGY]) * body_mass * g,
+           "hip_distance_m": d, "time_alive_s": t,
+           "cost_of_transport": float(sums[ACC_ENERGY]) / max(d, floor) if t > 0 else 0.0,
+           "mean_speed_m_s": d / t if t > 0 else 0.0,
+           "distance_floored": bool(d < floor)}
+    if task.activation_per == "distance":
+        rec.update(activation_integral_s=float(sums[ACC_ACTIVATION]),
+                   activation_per_distance_s_per_m=(float(sums[ACC_ACTIVATION]) / max(d, floor)
+                                                    if t > 0 else 0.0))
+    return rec
 
 
 @step_jit
@@ -330,16 +373,45 @@ def distance_effort(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
 
 
 @step_jit
+def distance_activation(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
+    """The activation term charged per distance [fitness points] of the episode so far (0
+    unless the self-selected mode with activation_per "distance"):
+    100 (t_alive / T) w_activation v_ref A / max(d, v_min t_alive), A = sum alpha dt [s]."""
+    if task[T_SPEED_MODE] == 0.0 or task[T_ACTIVATION_PER] == 0.0:
+        return 0.0
+    t_alive = sums[ACC_STEPS] * dt
+    if t_alive <= 0.0:
+        return 0.0
+    d = sums[ACC_DISTANCE]
+    floor = task[T_V_MIN] * t_alive
+    if d < floor:
+        d = floor
+    return (100.0 * t_alive / task[T_DURATION] * task[T_W_ACTIVATION] * task[T_V_REF]
+            * sums[ACC_ACTIVATION] / d)
+
+
+@step_jit
+def terminal_charge(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
+    """What the episode would pay at its end, were it to end now [fitness points]: the cost per
+    distance (:func:`distance_effort`) plus the activation per distance
+    (:func:`distance_activation`); 0 in target mode."""
+    return distance_effort(task, sums, dt) + distance_activation(task, sums, dt)
+
+
+@step_jit
 def end_episode(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
-    """Apply the self-selected mode's terminal effort once (``sums[ACC_ENDED]`` marks it):
-    adds :func:`distance_effort` to the effort term and returns it (the points to take off the
-    return); 0 in target mode or when already applied."""
+    """Apply the self-selected mode's terminal charges once (``sums[ACC_ENDED]`` marks it):
+    adds :func:`distance_effort` to the effort term and :func:`distance_activation` to the
+    activation term, and returns their sum (the points to take off the return); 0 in target
+    mode or when already applied."""
     if task[T_SPEED_MODE] == 0.0 or sums[ACC_ENDED] != 0.0:
         return 0.0
     eff = distance_effort(task, sums, dt)
+    act = distance_activation(task, sums, dt)
     sums[2] += eff
+    sums[7] += act
     sums[ACC_ENDED] = 1.0
-    return eff
+    return eff + act
 
 
 @step_jit
@@ -396,7 +468,8 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
 
     In the self-selected speed mode the speed penalty is the shortfall below v_min only and the
     step pays no effort: ``effort`` (E_dot / (m g)) and ``v_forward`` are summed, times dt, into
-    ``terms``' accumulators for :func:`end_episode` (nothing is summed without ``terms``)."""
+    ``terms``' accumulators for :func:`end_episode` (nothing is summed without ``terms``); with
+    activation per distance the step pays no activation either, and ``alpha`` dt is summed."""
     scale = 100.0 * dt / task[T_DURATION]
     if task[T_SPEED_MODE] == 0.0:
         err = (v_forward - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
@@ -416,6 +489,10 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
             terms[ACC_ENERGY] += effort * dt
             terms[ACC_DISTANCE] += v_forward * dt
             terms[ACC_STEPS] += 1.0
+            if task[T_ACTIVATION_PER] != 0.0:
+                terms[ACC_ACTIVATION] += alpha * dt
+    if task[T_SPEED_MODE] != 0.0 and task[T_ACTIVATION_PER] != 0.0:
+        alpha = 0.0  # charged per distance at the episode's end
     speed = scale * task[T_W_SPEED] * pen
     gait = scale * (task[T_W_LIMIT] * lam + task[T_W_GRF] * gam + task[T_W_HEAD] * eta
                     + task[T_W_ANKLE_LIMIT] * lam_a + task[T_W_ACTIVATION] * alpha)

@@ -28,9 +28,9 @@ from geyer_env.fitness import (
     ACC_PREV_TOTAL,
     N_ACC,
     Task,
-    distance_effort,
     end_episode,
     self_selected_record,
+    terminal_charge,
     terms_record,
 )
 from geyer_env.joint_limits import LIMITS
@@ -211,7 +211,7 @@ class Simulation:
         In the self-selected speed mode the cost per distance is taken off once at the end
         (fitness.end_episode), the return then ``S_{N-1} + (r_N - effort)`` as the env's summed
         rewards; ``Result.return_trace`` holds the return had the episode ended at each second
-        (the cost per distance so far taken off).
+        (the charges per distance so far taken off).
         """
         if not np.isfinite(duration) or duration <= 0:
             raise ConfigError(f"duration = {duration} s must be a positive number of seconds")
@@ -263,7 +263,7 @@ class Simulation:
                 if diverged(d):  # MuJoCo reset the state after NaN/huge values: a divergence
                     code = kn.FALL_REASONS.index("non_finite_state")
                 if code == 0 and done % per_second == 0:
-                    now = total - distance_effort(tv, self.terms, self.dt) if ss else total
+                    now = total - terminal_charge(tv, self.terms, self.dt) if ss else total
                     trace.append(now)
                     traced_at = done
                     sec = len(trace) - 1

@@ -615,6 +615,13 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
         raise ConfigError(f"study '{study.study_name}' was created with v_min "
                           f"{float(a['v_min_m_s']):g} m/s; got {task.v_min:g} (its trial values "
                           "would not be comparable)")
+    was_per = a.get("activation_per", "time")  # a study from before the field: per time
+    if was_per != task.activation_per or (
+            task.activation_per == "distance" and float(a.get("v_ref_m_s")) != task.v_ref):
+        raise ConfigError(f"study '{study.study_name}' was created with activation_per "
+                          f"{was_per!r} (v_ref {a.get('v_ref_m_s')}); got "
+                          f"{task.activation_per!r} (v_ref {task.v_ref:g}; its trial values "
+                          "would not be comparable)")
     checked = [("duration_s", task.duration, "--duration")]
     if not task.self_selected:  # a self-selected study has no target speed
         checked.insert(0, ("target_speed_m_s", task.target_speed, "--target-speed"))
@@ -962,7 +969,9 @@ def export_best(study: optuna.Study, path: str | Path, start: pr.ReflexParams | 
               f"{a.get('effort', 'force')}, gait measures w_limit "
               f"{gm['w_limit']:g} w_ankle_limit {gm['w_ankle_limit']:g} w_grf {gm['w_grf']:g}\n"
               f"grf_max {gm['grf_max_bw']:g} BW w_head {gm['w_head']:g} head_height "
-              f"{gm['head_height_m']:g} m w_activation {gm['w_activation']:g}; "
+              f"{gm['head_height_m']:g} m w_activation {gm['w_activation']:g}"
+              + (f" per distance (v_ref {a.get('v_ref_m_s')} m/s)"
+                 if a.get("activation_per") == "distance" else "") + "; "
               "conditions ["
               + ", ".join(r["name"] for r in a.get("conditions", [])) + f"], seed {a.get('seed')}\n"
               + state_text(study))
