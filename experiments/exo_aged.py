@@ -3,7 +3,8 @@
     python experiments/exo_aged.py [--trio gait|force|metabolic] [--duration 30]
                                    [--out runs/exo_aged] [--figure experiments/exo_aged.png]
                                    [--adapt-trials N] [--adapt-effort force|umberger|wang]
-                                   [--adapt-sampler tpe|cmaes] [--short] [--replot]
+                                   [--adapt-sampler tpe|cmaes] [--adapt-converge]
+                                   [--short] [--replot]
 
 Walks the trio's two aged sets (``--trio``, aged_vs_young.py's: ``gait``, the default, is
 ``aged-1.0`` / ``aged-1.3`` on the predictive gait; ``force`` the thesis' ``aged-*-thesis``)
@@ -14,6 +15,10 @@ without the device (a first-time user, no re-adaptation). With ``--adapt-trials 
 set is also re-adapted with the optimiser (``geyer-gait optimize --condition aged --condition
 <30 N m exo>``, its own target speed, objective, space and sampler) and, as the control that
 separates the device from the extra optimisation, re-adapted the same way without the device.
+With ``--adapt-converge`` each re-adaptation runs until the project's stop rule stops it (best
+fitness up by less than 0.01 over the last 1300 complete trials; ``--adapt-trials`` is then the
+cap), as the aged sets themselves were found; ``--short`` re-adapts the last aged run only,
+with 1-s trials (CI).
 Prints and writes (OUT/exo_aged.md, OUT/exo_aged.json) speed, cadence, step length, metabolic
 cost of transport (Umberger 2003, Wang 2012), device mean power and work per stride; draws one
 figure: speed, CoT and device power against peak torque, and the mean ankle torque of human and
@@ -50,6 +55,9 @@ PEAK_TORQUES = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)  # N m; the shipped prof
 SHORT_DURATION = 10.0
 SHORT_TORQUES = (0.0, 10.0)
 ADAPT_TORQUE = 30.0  # N m: the exo the reflexes are re-adapted to with --adapt-trials
+ADAPT_TRIAL_S = 20.0  # s: the re-adaptation's trials, as the aged sets' own studies
+SHORT_ADAPT_TRIAL_S = 1.0
+CONVERGE = (1300, 0.01)  # the stop rule of --adapt-converge: (window, tol), the aged studies'
 TARGET_SPEED = {"aged-1.0": "1.0", "aged-1.3": "1.3"}  # m/s, the aged runs' own targets
 #: the shipped exo-ankle profile's timing (percent of the stride from heel strike)
 PROFILE = {"peak_time_pct": 48.0, "rise_pct": 20.0, "fall_pct": 7.0, "initial_stride_s": 1.15}
@@ -89,23 +97,40 @@ def runs(duration: float, torques: tuple[float, ...], out: Path, trio: dict[str,
     return rows
 
 
-def adapt(aged_run: str, model: str, peak: float, trials: int, out: Path, how: dict) -> dict:
+def adapt(aged_run: str, model: str, peak: float, trials: int, out: Path, how: dict,
+          converge: bool = False, trial_s: float = ADAPT_TRIAL_S) -> dict:
     """Re-adapt ``model``'s reflexes (the trio's aged run ``aged_run``) under ``aged`` (+ the exo at
-    ``peak`` N m if > 0) with the fitness it was found with (its target speed, seed 1, 20-s
-    trials) and ``how``: the ``geyer-gait optimize`` objective, effort, space and sampler
-    (aged_vs_young.ADAPTATION, as the set was found, or changed on the command line); the
+    ``peak`` N m if > 0) with the fitness it was found with (its target speed, seed 1,
+    ``trial_s``-second trials) and ``how``: the ``geyer-gait optimize`` objective, effort, space
+    and sampler (aged_vs_young.ADAPTATION, as the set was found, or changed on the command
+    line); ``converge``: until the stop rule (CONVERGE) stops it, at most ``trials``; the
     0 N m run is the control: the same extra optimisation without the device."""
     conds = ["aged"] + ([str(out / "conditions" / f"exo-ankle-{peak:g}Nm.toml")] if peak else [])
     name = f"{set_label(model)}-exo{peak:g}-adapted"
     toml = out / f"{name}.toml"
     cmd = optimize_cmd(name, out / "studies" / f"{name}.db", sampler=how["sampler"],
-                       trials=trials, target_speed=TARGET_SPEED[aged_run], trial_duration=20.0,
-                       seed=1, params=model, conditions=conds, effort=how["effort"],
-                       export=toml, space=how["space"], objective=how["objective"])
+                       trials=trials, target_speed=TARGET_SPEED[aged_run],
+                       trial_duration=trial_s, seed=1, params=model, conditions=conds,
+                       effort=how["effort"], export=toml, space=how["space"],
+                       objective=how["objective"], converge=CONVERGE if converge else None)
     (out / "studies").mkdir(parents=True, exist_ok=True)
     run(cmd, out)
     return {"name": name, "params": str(toml), "conditions": conds, "peak_torque_Nm": peak,
-            "adapted_from": model, "optimize_command": cmd}
+            "adapted_from": model, "optimize_command": cmd,
+            **study_state(name, out / "studies" / f"{name}.db")}
+
+
+def study_state(name: str, db: Path) -> dict:
+    """Where a re-adaptation study stopped: its trials, complete trials, best fitness and
+    whether the stop rule stopped it (``converged``: the record optimize leaves, else None)."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.load_study(study_name=name, storage=f"sqlite:///{db}")
+    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    return {"study_trials": len(study.trials), "study_complete_trials": len(done),
+            "study_best": study.best_value if done else None,
+            "study_converged": study.user_attrs.get("converged")}
 
 
 def measure(run_dir: Path) -> dict:
@@ -229,11 +254,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--adapt-sampler", choices=("tpe", "cmaes"), default=None,
                    help="sampler of the re-adaptation (default: the one the trio's aged sets "
                         "were found with; cmaes searches around the set)")
+    p.add_argument("--adapt-converge", action="store_true",
+                   help="run each re-adaptation until the stop rule stops it (best up by < "
+                        f"{CONVERGE[1]:g} over the last {CONVERGE[0]} complete trials), at "
+                        "most --adapt-trials trials")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
     if a.adapt_trials < 0:
         p.error("--adapt-trials must be >= 0")
+    if a.adapt_converge and not a.adapt_trials:
+        p.error("--adapt-converge needs --adapt-trials N (the cap)")
     duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
     out = Path(a.out).resolve()
     if a.replot:  # the figure again from OUT/exo_aged.json and the runs in OUT
@@ -249,9 +280,11 @@ def main(argv: list[str] | None = None) -> int:
     rows = runs(duration, SHORT_TORQUES if a.short else PEAK_TORQUES, out, trio)
     if a.adapt_trials:
         peak = max(SHORT_TORQUES) if a.short else ADAPT_TORQUE
-        for aged_run in AGED_RUNS:
+        for aged_run in AGED_RUNS[-1:] if a.short else AGED_RUNS:
             for p_ in (0.0, peak):
-                r = adapt(aged_run, trio[aged_run], p_, a.adapt_trials, out, how)
+                r = adapt(aged_run, trio[aged_run], p_, a.adapt_trials, out, how,
+                          converge=a.adapt_converge,
+                          trial_s=SHORT_ADAPT_TRIAL_S if a.short else ADAPT_TRIAL_S)
                 r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
                 rows.append(r)
     for r in rows:
@@ -263,6 +296,8 @@ def main(argv: list[str] | None = None) -> int:
     res = {"trio": a.trio, "sets": trio, "duration_s": duration, "short": a.short,
            "figure": str(fig), "profile": PROFILE, "adapt_trials": a.adapt_trials,
            "adaptation": how, "adapt_effort": how["effort"], "adapt_sampler": how["sampler"],
+           "adapt_converge": ({"window": CONVERGE[0], "tol": CONVERGE[1]}
+                              if a.adapt_converge else None),
            "runs": [{**r, "command": " ".join(r["command"]),
                      **({"optimize_command": " ".join(r["optimize_command"])}
                         if "optimize_command" in r else {})} for r in rows]}

@@ -68,13 +68,15 @@ def simulate_cmd(out: str, params: str, conditions: list[str], duration: float,
 def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target_speed: str,
                  trial_duration: float, seed: int, params: str, conditions: list[str],
                  effort: str | None, export: Path, gait_measures: dict | None = None,
-                 space: str = "table1", objective: str | None = None) -> list[str]:
+                 space: str = "table1", objective: str | None = None,
+                 converge: tuple[int, float] | None = None) -> list[str]:
     """``geyer-gait optimize`` as the experiments run it: one worker (reproducible from the
     seed), the ``space`` (default the Table I space), a SQLite file ``storage``, the best set
     exported to ``export``; ``objective`` and ``effort`` None: the command's defaults (the
     thesis' objective; the objective's effort).
     ``gait_measures``: {flag: value} of the fitness' optional gait measures, e.g.
-    {"--limit-penalty": 2.0}."""
+    {"--limit-penalty": 2.0}. ``converge``: (window, tol) of the stop rule
+    (``--converge-window``, ``--converge-tol``; ``trials`` is then the cap)."""
     cmd = ["geyer-gait", "optimize", "--study", study, "--storage", f"sqlite:///{storage}",
            "--sampler", sampler, "--trials", str(trials), "--workers", "1",
            "--target-speed", target_speed, "--duration", f"{trial_duration:g}",
@@ -88,6 +90,8 @@ def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target
         cmd += ["--condition", c]
     for flag, value in (gait_measures or {}).items():
         cmd += [flag, f"{value:g}"]
+    if converge is not None:
+        cmd += ["--converge-window", str(converge[0]), "--converge-tol", f"{converge[1]:g}"]
     return cmd
 
 

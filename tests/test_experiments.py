@@ -74,11 +74,27 @@ def test_spasticity_example_short(tmp_path: Path) -> None:
 
 
 def test_exo_aged_example_short(tmp_path: Path) -> None:
-    """The thesis' trio: its aged sets push off at the time the shipped profile assumes."""
+    """The thesis' trio: its aged sets push off at the time the shipped profile assumes; each is
+    re-adapted with the device and, as the control, without it (real studies on SQLite, the
+    stop rule's flags passed on, each study's state recorded)."""
     out = tmp_path / "exo"
-    r = run("exo_aged.py", "--trio", "force", "--short", "--out", str(out), cwd=tmp_path)
+    r = run("exo_aged.py", "--trio", "force", "--short", "--out", str(out), "--adapt-trials",
+            "2", "--adapt-converge", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "exo_aged.json").read_text())
+    assert res["adapt_trials"] == 2 and res["adapt_converge"] == {"window": 1300, "tol": 0.01}
+    adapted = [row for row in res["runs"] if row.get("adapted_from")]
+    assert sorted(row["name"] for row in adapted) == [
+        f"aged-1.3-thesis-exo{p}-adapted" for p in (0, 10)]  # --short: the last aged run
+    for row in adapted:
+        cmd = row["optimize_command"]
+        assert "--converge-window 1300 --converge-tol 0.01" in cmd and "--trials 2" in cmd
+        assert "--duration 1 " in cmd and "--condition aged" in cmd
+        assert ("exo-ankle-10Nm.toml" in cmd) == (row["peak_torque_Nm"] == 10.0)
+        assert row["study_trials"] == 2 and row["study_converged"] is None  # 2 < the window
+        assert Path(row["params"]).is_file() and "time_alive_s" in row
+    no_cap = run("exo_aged.py", "--short", "--out", str(out), "--adapt-converge", cwd=tmp_path)
+    assert no_cap.returncode != 0 and "--adapt-converge needs --adapt-trials" in no_cap.stderr
     assert res["sets"] == {"young": "young-1.3-thesis", "aged-1.0": "aged-1.0-thesis",
                            "aged-1.3": "aged-1.3-thesis"}
     rows = {row["name"].replace("-thesis", ""): row for row in res["runs"]}
