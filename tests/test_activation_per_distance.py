@@ -153,3 +153,19 @@ def test_bad_values_in_an_objective_file_are_refused_in_one_line(tmp_path: Path,
 def test_per_distance_in_target_mode_is_refused():
     with pytest.raises(ConfigError, match="needs speed_mode = 'self_selected'"):
         Task(objective="gait", activation_per="distance")
+
+
+def test_the_young_sensitivity_set_walks_60s_at_its_documented_speed():
+    """experiments/self_selected/young-ss-pd.toml (the young self-selected optimum with the
+    activation charged per distance; docs/optimisation.md): its header names the objective and
+    the study; over 60 s it walks without falling at 0.93 m/s, as documented (no faster than
+    the per-second objective's young optimum, 0.92)."""
+    f = REPO / "experiments" / "self_selected" / "young-ss-pd.toml"
+    head = f.read_text().split("[reflex]")[0]
+    assert "objective gait-self-selected-per-distance" in head
+    assert "Best trial of study 'young-ss-pd' (the best that walks 60 s" in head
+    assert "stopped by the rule" in head and "NOT a model set" in head
+    sim = Simulation(str(f), task=Task(duration=60.0, objective=PD))
+    res = sim.run(60.0)
+    assert not res.fall_reason and res.steps * sim.dt == pytest.approx(60.0)
+    assert res.self_selected["mean_speed_m_s"] == pytest.approx(0.93, abs=0.02)
