@@ -356,20 +356,28 @@ def self_selected_record(sums: np.ndarray, task: Task, dt: float, body_mass: flo
 
 
 @step_jit
-def distance_effort(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
-    """The self-selected mode's effort term [fitness points] of the episode so far (0 in target
-    mode): 100 (t_alive / T) w_effort E / (m g max(d, v_min t_alive)), from the accumulators of
-    ``sums`` (the episode's term array, ``ACC_*``)."""
-    if task[T_SPEED_MODE] == 0.0:
-        return 0.0
+def alive_share_and_distance(task: np.ndarray, sums: np.ndarray, dt: float) -> tuple:
+    """(100 t_alive / T [fitness points], max(d, v_min t_alive) [m]) of the episode so far, from
+    the accumulators of ``sums`` (the episode's term array, ``ACC_*``): the factors every
+    per-distance charge shares; (0, 1) before the first step."""
     t_alive = sums[ACC_STEPS] * dt
     if t_alive <= 0.0:
-        return 0.0
+        return 0.0, 1.0
     d = sums[ACC_DISTANCE]
     floor = task[T_V_MIN] * t_alive
     if d < floor:
         d = floor
-    return 100.0 * t_alive / task[T_DURATION] * task[T_W_EFFORT] * sums[ACC_ENERGY] / d
+    return 100.0 * t_alive / task[T_DURATION], d
+
+
+@step_jit
+def distance_effort(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
+    """The self-selected mode's effort term [fitness points] of the episode so far (0 in target
+    mode): 100 (t_alive / T) w_effort E / (m g max(d, v_min t_alive))."""
+    if task[T_SPEED_MODE] == 0.0:
+        return 0.0
+    share, d = alive_share_and_distance(task, sums, dt)
+    return share * task[T_W_EFFORT] * sums[ACC_ENERGY] / d
 
 
 @step_jit
@@ -379,15 +387,8 @@ def distance_activation(task: np.ndarray, sums: np.ndarray, dt: float) -> float:
     100 (t_alive / T) w_activation v_ref A / max(d, v_min t_alive), A = sum alpha dt [s]."""
     if task[T_SPEED_MODE] == 0.0 or task[T_ACTIVATION_PER] == 0.0:
         return 0.0
-    t_alive = sums[ACC_STEPS] * dt
-    if t_alive <= 0.0:
-        return 0.0
-    d = sums[ACC_DISTANCE]
-    floor = task[T_V_MIN] * t_alive
-    if d < floor:
-        d = floor
-    return (100.0 * t_alive / task[T_DURATION] * task[T_W_ACTIVATION] * task[T_V_REF]
-            * sums[ACC_ACTIVATION] / d)
+    share, d = alive_share_and_distance(task, sums, dt)
+    return share * task[T_W_ACTIVATION] * task[T_V_REF] * sums[ACC_ACTIVATION] / d
 
 
 @step_jit
