@@ -125,8 +125,10 @@ def study_state(name: str, db: Path) -> dict:
     whether the stop rule stopped it (``converged``: the record optimize leaves, else None)."""
     import optuna
 
+    from geyer_env.optimize.study import load_existing
+
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.load_study(study_name=name, storage=f"sqlite:///{db}")
+    study = load_existing(name, f"sqlite:///{db}")
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     return {"study_trials": len(study.trials), "study_complete_trials": len(done),
             "study_best": study.best_value if done else None,

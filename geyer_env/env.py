@@ -61,7 +61,7 @@ from geyer_env.controllers import params as pr
 from geyer_env.controllers.reflex import ReflexPolicy
 from geyer_env.cutoffs import OFF, Cutoffs
 from geyer_env.errors import ConfigError
-from geyer_env.fitness import TERMS, Task, end_episode, terms_record
+from geyer_env.fitness import Task, distance_activation, end_episode, terms_record
 from geyer_env.model import diverged, load_biped
 from geyer_env.pipeline import no_stage_timers
 from geyer_env.simulation import Simulation
@@ -261,10 +261,9 @@ class WalkerEnv(gym.Env):
             if terminated or truncated:
                 break
         if (terminated or truncated) and self.task.self_selected:
-            act0 = s.terms[TERMS.index("activation")]
             # once: the cost per distance (and, per distance, the activation)
+            act = distance_activation(self._task_vec, s.terms, s.dt)
             eff = end_episode(self._task_vec, s.terms, s.dt)
-            act = s.terms[TERMS.index("activation")] - act0
             reward = reward - eff
             terms[2] += eff - act
             terms[3] += act

@@ -486,14 +486,15 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
             if pen > 1.0:
                 pen = 1.0
         eff = 0.0
+        per_distance = task[T_ACTIVATION_PER] != 0.0
         if terms is not None:
             terms[ACC_ENERGY] += effort * dt
             terms[ACC_DISTANCE] += v_forward * dt
             terms[ACC_STEPS] += 1.0
-            if task[T_ACTIVATION_PER] != 0.0:
+            if per_distance:
                 terms[ACC_ACTIVATION] += alpha * dt
-    if task[T_SPEED_MODE] != 0.0 and task[T_ACTIVATION_PER] != 0.0:
-        alpha = 0.0  # charged per distance at the episode's end
+        if per_distance:
+            alpha = 0.0  # charged per distance at the episode's end
     speed = scale * task[T_W_SPEED] * pen
     gait = scale * (task[T_W_LIMIT] * lam + task[T_W_GRF] * gam + task[T_W_HEAD] * eta
                     + task[T_W_ANKLE_LIMIT] * lam_a + task[T_W_ACTIVATION] * alpha)
