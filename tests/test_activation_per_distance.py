@@ -169,3 +169,29 @@ def test_the_young_sensitivity_set_walks_60s_at_its_documented_speed():
     res = sim.run(60.0)
     assert not res.fall_reason and res.steps * sim.dt == pytest.approx(60.0)
     assert res.self_selected["mean_speed_m_s"] == pytest.approx(0.93, abs=0.02)
+
+
+def test_the_aged_sensitivity_set_is_young_ss_pd_re_adapted_and_walks_faster():
+    """experiments/self_selected/aged-ss-pd.toml (young-ss-pd re-adapted under the aged
+    condition with the same objective; docs/optimisation.md): its study's archive starts from
+    exactly young-ss-pd.toml, the header names objective, study, condition and the stop rule's
+    verdict; under --condition aged it walks 60 s without falling at 1.12 m/s, as documented:
+    faster than its young start (0.93), the measured answer under this objective."""
+    import json
+
+    from geyer_env.controllers import params as pr
+
+    f = REPO / "experiments" / "self_selected" / "aged-ss-pd.toml"
+    young = pr.load(REPO / "experiments" / "self_selected" / "young-ss-pd.toml")
+    head = f.read_text().split("[reflex]")[0]
+    assert "objective gait-self-selected-per-distance" in head and "conditions [aged]" in head
+    assert "Best trial of study 'aged-ss-pd' (the best that walks 60 s" in head
+    assert "stopped by the rule" in head and "NOT a model set" in head
+    with (REPO / "experiments" / "studies" / "aged-ss-pd.jsonl").open() as arch:
+        assert json.loads(arch.readline())["user_attrs"]["start_reflex"] == \
+            young.to_dict()["reflex"]
+    assert pr.load(f).options == young.options
+    sim = Simulation(str(f), conditions=["aged"], task=Task(duration=60.0, objective=PD))
+    res = sim.run(60.0)
+    assert not res.fall_reason and res.steps * sim.dt == pytest.approx(60.0)
+    assert res.self_selected["mean_speed_m_s"] == pytest.approx(1.12, abs=0.02)
