@@ -109,6 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--converge-tol", type=positive("--converge-tol"), default=0.01,
                    metavar="F", help="fitness points of the --converge-window rule "
                    "(default 0.01)")
+    o.add_argument("--converge-settle", type=positive("--converge-settle"), default=None,
+                   metavar="F", help="the --converge-window rule also waits until the median "
+                   "fitness of those N trials lies within F points of the best (default 10 x "
+                   "--converge-tol): a lucky early best does not stop a search whose trials "
+                   "still mostly fall")
     o.add_argument("--no-cutoffs", action="store_true",
                    help="run every trial to the end (default: the thesis' early cut-offs: "
                         "posture, hip window, foot angles, behind the best trial)")
@@ -288,6 +293,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                             cutoffs=not args.no_cutoffs, sigma0=args.sigma0,
                             converge_window=args.converge_window,
                             converge_tol=args.converge_tol,
+                            converge_settle=args.converge_settle,
                             conditions=tuple(args.condition or ()),
                             **gait_measure_kwargs(args)))
     except KeyboardInterrupt:

@@ -231,8 +231,25 @@ def test_a_cmaes_study_stops_when_converged_and_says_so(tmp_path):
     assert (f"# study state: {len(study.trials)} trials ({len(done)} complete, 0 failed), "
             f"stopped by the rule: best up by {gain:.4f} < 100 over its last 4 complete trials"
             in (tmp_path / "c.toml").read_text())
+    below = study.user_attrs["converged"]["best"] - study.user_attrs["converged"][
+        "median_over_window"]
+    assert (f"their median {below:.4f} below the best (settle 1000)"
+            in (tmp_path / "c.toml").read_text())
+    # resumed under a settle check the window does not meet, the study runs on (to the trial
+    # cap here) and no longer says it was stopped by the rule
+    n = len(study.trials)
+    r = cli("optimize", "--study", "c", "--sampler", "cmaes", "--trials", str(n + 3),
+            "--target-speed", "1.3", "--duration", "0.5", "--params", "young-1.3-thesis",
+            "--space", "local", "--sigma0", "0.05", "--converge-window", "4",
+            "--converge-tol", "100", "--converge-settle", "1e-9", "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = optuna.load_study(study_name="c",
+                              storage=f"sqlite:///{tmp_path / 'runs/studies/c.db'}")
+    assert len(study.trials) == n + 3 and study.user_attrs["converged"] is None
+    assert "converged" not in r.stdout
     for flag, value, words in (("--sigma0", "0.9", "[0.0001, 0.5]"),
-                               ("--converge-window", "0", "1..10000000")):
+                               ("--converge-window", "0", "1..10000000"),
+                               ("--converge-settle", "200", "(0, 100]")):
         bad = cli("optimize", "--study", "d", "--sampler", "cmaes", "--trials", "2",
                   "--target-speed", "1.3", flag, value, "--quiet", cwd=tmp_path)
         assert bad.returncode == 2 and words in bad.stderr
@@ -260,3 +277,16 @@ def test_young_1_3_walks_its_speed_off_the_knee_limit_the_thesis_set_hangs_on():
     assert not new.fell and abs(s_new["mean_speed_m_s"] - 1.3) < 0.05
     assert new.episode_return > old.episode_return
     assert new.terms["limit_knee"] < 0.25 * old.terms["limit_knee"]
+
+
+def test_the_stop_rule_waits_for_the_window_median_to_reach_the_best():
+    """A best sampled early while most later trials still fall (their fitness far below) does
+    not stop the search: the window's median must lie within ``settle`` of the best."""
+    lucky = _trials([1.0, 97.9, 20.0, 30.0, 97.0, 40.0])  # best before the window, flat since
+    assert converged(lucky, window=4, tol=0.01) is None  # median 35 is 62.9 below the best
+    assert converged(lucky, window=4, tol=0.01, settle=70.0)["median_over_window"] == 35.0
+    settled = _trials([1.0, 97.9, 97.85, 97.88, 97.7, 97.89])
+    stop = converged(settled, window=4, tol=0.01)  # median 97.865, within 10 x 0.01 of 97.9
+    assert stop is not None and stop["settle"] == pytest.approx(0.1)
+    assert stop["median_over_window"] == pytest.approx(97.865)
+    assert converged(settled, window=4, tol=0.01, settle=0.03) is None  # 0.035 below

@@ -32,6 +32,7 @@ import math
 import os
 import re
 import socket
+import statistics
 import sys
 import time
 import warnings
@@ -90,6 +91,7 @@ class Config:
     sigma0: float | None = None          # CMA-ES initial step, a fraction of each range
     converge_window: int | None = None   # stop rule (see converged): off when None
     converge_tol: float = 0.01
+    converge_settle: float | None = None  # the rule's settle check; None: SETTLE_PER_TOL x tol
 
 
 # --------------------------------------------------------------------------- storage
@@ -269,20 +271,32 @@ def counts(study: optuna.Study) -> dict[str, Any]:
     return c
 
 
-def converged(trials: list[FrozenTrial], window: int, tol: float) -> dict[str, Any] | None:
+#: the stop rule's settle check, when not given: the window's median within this many times
+#: --converge-tol of the best
+SETTLE_PER_TOL = 10.0
+
+
+def converged(trials: list[FrozenTrial], window: int, tol: float,
+              settle: float | None = None) -> dict[str, Any] | None:
     """The stop rule of ``--converge-window``: converged once the best fitness rose by less
     than ``tol`` fitness points over the last ``window`` complete trials (in trial-number
-    order), i.e. best(all) - best(all but the last ``window``) < ``tol``. None until then
+    order), i.e. best(all) - best(all but the last ``window``) < ``tol``, **and** the median
+    fitness of those ``window`` trials lies within ``settle`` points of the best (default
+    ``SETTLE_PER_TOL`` x ``tol``): the search's population has reached its best, so a best
+    sampled early by luck, while most trials still fall, does not stop it (SCONE's optimiser
+    measures its progress on the generations' median for the same reason). None until then
     (and while there are no more than ``window`` complete trials)."""
+    settle = SETTLE_PER_TOL * tol if settle is None else settle
     values = [t.value for t in sorted(trials, key=lambda t: t.number)
               if t.state == TrialState.COMPLETE and t.value is not None]
     if len(values) <= window:
         return None
     best, before = max(values), max(values[:-window])
-    if best - before >= tol:
+    median = float(statistics.median(values[-window:]))
+    if best - before >= tol or best - median > settle:
         return None
     return {"complete_trials": len(values), "best": best, "gain_over_window": best - before,
-            "window": window, "tol": tol}
+            "window": window, "tol": tol, "median_over_window": median, "settle": settle}
 
 
 def fail_and_retry(study: optuna.Study, trial: FrozenTrial, reason: str) -> None:
@@ -436,10 +450,10 @@ def make_objective(space: spc.Space, start: pr.ReflexParams, task: Task, sampler
 
 
 def run_trials(study: optuna.Study, objective_factory, n_target: int, lock: Any = None,
-               converge: tuple[int, float] | None = None,
+               converge: tuple[int, float, float | None] | None = None,
                alive: Callable[[], bool] | None = None) -> None:
     """Run trials one at a time until the study counts ``n_target`` (see :func:`counts`) or,
-    with ``converge`` = (window, tol), until the stop rule :func:`converged` holds, or
+    with ``converge`` = (window, tol, settle), until the stop rule :func:`converged` holds, or
     ``alive()`` (when given) turns false."""
     gate = _Gate(lock)
     objective = objective_factory(gate)
@@ -472,7 +486,7 @@ class WorkerSpec:
     task: dict[str, Any]
     x0: dict[str, float]
     sigma0: float | None = None
-    converge: tuple[int, float] | None = None
+    converge: tuple[int, float, float | None] | None = None
     cutoffs: dict[str, Any] = dataclasses.field(default_factory=lambda: co.OFF.to_dict())
     conditions: list[dict[str, Any]] = dataclasses.field(default_factory=list)
     condition_seed: int = 0
@@ -552,8 +566,9 @@ def _task(cfg: Config) -> Task:
                 w_ankle_limit=cfg.w_ankle_limit, w_activation=cfg.w_activation)
 
 
-def _converge(cfg: Config) -> tuple[int, float] | None:
-    return None if cfg.converge_window is None else (cfg.converge_window, cfg.converge_tol)
+def _converge(cfg: Config) -> tuple[int, float, float | None] | None:
+    return None if cfg.converge_window is None else (cfg.converge_window, cfg.converge_tol,
+                                                     cfg.converge_settle)
 
 
 def _check_config(cfg: Config) -> None:
@@ -577,6 +592,10 @@ def _check_config(cfg: Config) -> None:
     if not (math.isfinite(cfg.converge_tol) and 0.0 < cfg.converge_tol <= 100.0):
         raise ConfigError(f"--converge-tol {cfg.converge_tol:g} is outside (0, 100] fitness "
                           "points")
+    if cfg.converge_settle is not None and not (
+            math.isfinite(cfg.converge_settle) and 0.0 < cfg.converge_settle <= 100.0):
+        raise ConfigError(f"--converge-settle {cfg.converge_settle:g} is outside (0, 100] "
+                          "fitness points")
 
 
 def _comparable(records: list[dict[str, Any]]) -> list[tuple[str, Any]]:
@@ -842,6 +861,9 @@ def optimize(cfg: Config) -> dict[str, Any]:
         study.set_user_attr("start_enqueued", True)
 
     grace = 3 * cfg.heartbeat
+    if isinstance(study.user_attrs.get("converged"), dict) and not (
+            _converge(cfg) and converged(study.get_trials(deepcopy=False), *_converge(cfg))):
+        study.set_user_attr("converged", None)  # resumed past an earlier stop: running again
     c = counts(study)
     bar = _Bar(cfg.trials, c["counted"] - c["running"], cfg.study, cfg.quiet)
     rounds = 0
@@ -993,6 +1015,9 @@ def state_text(study: optuna.Study) -> str:
     rule = (f"stopped by the rule: best up by {c['gain_over_window']:.4f} < {c['tol']:g} over "
             f"its last {c['window']} complete trials" if isinstance(c, dict) and "window" in c
             else "not stopped by the rule")
+    if isinstance(c, dict) and "median_over_window" in c:
+        rule += (f", their median {c['best'] - c['median_over_window']:.4f} below the best "
+                 f"(settle {c['settle']:g})")
     return (f"study state: {len(trials)} trials ({n[TrialState.COMPLETE]} complete, "
             f"{n[TrialState.FAIL]} failed), {rule}")
 
