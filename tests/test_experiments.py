@@ -557,14 +557,18 @@ def test_young_power_survey_summary_ranks_the_ratio() -> None:
     assert s["rho_reflex"]["k_p"] is None  # constant: no correlation
 
 
-#: The optima of three optimiser seeds of the young gait (issue 17 item 5)
+#: The optima of three optimiser seeds of the young gait (issue 17 item 5), each study run on
+#: to the stop rule
 YOUNG_SEEDS = [REPO / "experiments" / "params" / f"young-1.3-seed{s}.toml" for s in (1, 2, 3)]
+#: The same seeds' sets of the first 1,396 trials: the starts of the converged studies
+YOUNG_SEEDS_1396 = [REPO / "experiments" / "human_gait" / f"young-1.3-seed{s}-1396.toml"
+                    for s in (1, 2, 3)]
 
 
-def test_the_young_seed_optima_share_model_objective_and_budget_and_each_walk_1_3() -> None:
-    """The three seed files are one search run from three optimiser seeds: same model variant,
-    contact, objective, start, space and trial budget, seeds 1, 2, 3, different reflexes; each
-    walks 20 s at 1.3 +- 0.05 m/s without a fall."""
+def test_the_young_seed_sets_at_one_budget_share_model_objective_and_each_walk_1_3() -> None:
+    """The three 1,396-trial seed files are one search run from three optimiser seeds: same
+    model variant, contact, objective, start, space and trial budget, seeds 1, 2, 3, different
+    reflexes; each walks 20 s at 1.3 +- 0.05 m/s without a fall."""
     import re
 
     from geyer_env.controllers import params as pr
@@ -572,8 +576,8 @@ def test_the_young_seed_optima_share_model_objective_and_budget_and_each_walk_1_
     from geyer_env.simulation import Simulation
     from geyer_env.summary import summarize
 
-    texts = [f.read_text() for f in YOUNG_SEEDS]
-    sets = [pr.load(f) for f in YOUNG_SEEDS]
+    texts = [f.read_text() for f in YOUNG_SEEDS_1396]
+    sets = [pr.load(f) for f in YOUNG_SEEDS_1396]
     assert all(p.options == sets[0].options for p in sets)
     assert sets[0].options["muscle_set"] == "rf_bfsh" and sets[0].options["foot_contact"] == "pad"
     budgets = set()
@@ -591,6 +595,53 @@ def test_the_young_seed_optima_share_model_objective_and_budget_and_each_walk_1_
         res = sim.run(20.0, record=True, record_every=20)
         speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
         assert not res.fell and abs(speed - 1.3) < 0.05, (p.name, res.fall_reason, speed)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed: int) -> None:
+    """experiments/params/young-1.3-seedS.toml is the best that walks 60 s of the study
+    young-1.3-seedS-cont (the copy in experiments/human_gait under the shipping header): that
+    study started from exactly the 1,396-trial set of the same seed (its archive's start), ran
+    with the same objective and seed and was stopped by the rule; the set walks 60 s at
+    1.3 +- 0.05 m/s without a fall."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+    from geyer_env.summary import summarize
+
+    f = YOUNG_SEEDS[seed - 1]
+    cont = REPO / "experiments" / "human_gait" / f"young-1.3-seed{seed}-cont.toml"
+    text, p = f.read_text(), pr.load(f)
+    assert text.endswith(cont.read_text()) and p.reflex == pr.load(cont).reflex
+    assert f"study 'young-1.3-seed{seed}-cont'" in text and f"seed {seed}\n" in text
+    assert "objective gait" in text and "target speed 1.3 m/s, duration 20.0 s" in text
+    assert "the best that walks 60 s without falling" in text
+    assert ", stopped by the rule" in text and "--converge-window 1300 --converge-tol 0.01" in text
+    start = pr.load(YOUNG_SEEDS_1396[seed - 1])
+    assert p.options == start.options
+    assert _archived_start(f"young-1.3-seed{seed}-cont") == start.to_dict()["reflex"]
+    sim = Simulation(p, task=Task(1.3, 60.0, objective="gait"))
+    res = sim.run(60.0, record=True, record_every=20)
+    speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+    assert not res.fell and abs(speed - 1.3) <= 0.05, (res.fall_reason, res.time_alive, speed)
+
+
+def test_young_1_3_is_the_best_converged_seed_and_its_old_set_starts_the_self_selected_studies():
+    """The shipped young-1.3 is a copy of the converged seed-3 optimum (the one its rule, the
+    objective's own score over 60 s, picks); the set it replaced, kept as
+    experiments/human_gait/young-rfb-seed2.toml, is exactly where the young self-selected
+    studies started (their archives' start), so their commands resume from that file."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.paths import data_dir
+
+    text = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
+    cont = REPO / "experiments" / "human_gait" / "young-1.3-seed3-cont.toml"
+    assert text.endswith(cont.read_text())
+    assert pr.load("young-1.3").reflex == pr.load(YOUNG_SEEDS[2]).reflex
+    old = pr.load(REPO / "experiments" / "human_gait" / "young-rfb-seed2.toml")
+    assert old.reflex != pr.load("young-1.3").reflex
+    for study in ("young-self-selected", "young-self-selected-seed2", "young-ss-pd"):
+        assert _archived_start(study) == old.to_dict()["reflex"], study
 
 
 def test_self_selected_terms_bins_the_archived_trials_by_speed(tmp_path: Path) -> None:
@@ -790,33 +841,55 @@ AGED_SEEDS = {v: [REPO / "experiments" / "params" / f"aged-{v}-seed{s}.toml" for
               for v in ("1.3", "1.0")}
 
 
-def test_the_aged_seed_sets_are_re_adapted_from_their_young_seed_like_it() -> None:
-    """Each aged-V-seedS.toml is the study aged-V-seedS: started from young-1.3-seedS under the
-    aged condition, the young seeds' objective, model variant and space, target V, seed S, with
-    its budget or the stop rule's verdict in its header; each walks 20 s under the aged
-    condition without a fall."""
-    import re
-
+@pytest.mark.parametrize("v", ["1.3", "1.0"])
+def test_the_aged_seed_sets_are_re_adapted_from_their_young_seed_like_it(v: str) -> None:
+    """Each aged-V-seedS.toml is the study aged-V-seedS-cont: started from exactly the shipped
+    young-1.3-seedS (its archive's start) under the aged condition, with the young seeds'
+    objective, model variant and space, target V, seed S; its header's verdict is its archive's
+    (at 1.3 m/s all stopped by the rule); the best that walks 60 s, and it walks 60 s under the
+    aged condition at V +- 0.05 m/s (issue 18's target)."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
     from geyer_env.simulation import Simulation
+    from geyer_env.summary import summarize
 
-    young = [pr.load(f) for f in YOUNG_SEEDS]
-    for v, files in AGED_SEEDS.items():
-        for seed, f in enumerate(files, start=1):
-            text, p = f.read_text(), pr.load(f)
-            assert f"study 'aged-{v}-seed{seed}'" in text and f"seed {seed}\n" in text
-            assert f"starting set 'young-1.3-seed{seed}'" in text
-            assert f"target speed {v} m/s, duration 20.0 s" in text and "objective gait" in text
-            assert "conditions [aged]" in text and "--space local-rf-bfsh" in text
-            # where its study stood: trials by state and the stop rule's verdict
-            assert re.search(r"study state: \d+ trials \(\d+ complete, \d+ failed\), "
-                             r"(not )?stopped by the rule", text)
-            assert p.options == young[seed - 1].options  # same model variant and contact
-            assert p.reflex != young[seed - 1].reflex
-            sim = Simulation(p, conditions=["aged"], task=Task(float(v), 20.0, objective="gait"))
-            res = sim.run(20.0)
-            assert not res.fell, (f.name, res.fall_reason, res.time_alive)
+    for seed, f in enumerate(AGED_SEEDS[v], start=1):
+        young = pr.load(YOUNG_SEEDS[seed - 1])
+        text, p = f.read_text(), pr.load(f)
+        assert f"study 'aged-{v}-seed{seed}-cont'" in text and f"seed {seed}\n" in text
+        assert f"starting set 'young-1.3-seed{seed}-cont'" in text
+        assert f"target speed {v} m/s, duration 20.0 s" in text and "objective gait" in text
+        assert "conditions [aged]" in text and "--space local-rf-bfsh" in text
+        assert "the best that walks 60 s without falling" in text
+        # the header's verdict is the archived study's: stopped by the rule, or still running
+        # when exported (then the archive is the interim one the set came from)
+        with (REPO / "experiments" / "studies" / f"aged-{v}-seed{seed}-cont.jsonl").open() as a:
+            verdict = json.loads(a.readline())["user_attrs"].get("converged")
+        assert (", stopped by the rule" in text) == isinstance(verdict, dict)
+        assert (", not stopped by the rule" in text) == (not isinstance(verdict, dict))
+        if v == "1.3":  # all three stopped by the rule
+            assert isinstance(verdict, dict) and verdict["window"] == 1300
+        assert _archived_start(f"aged-{v}-seed{seed}-cont") == young.to_dict()["reflex"]
+        assert p.options == young.options  # same model variant and contact
+        assert p.reflex != young.reflex
+        sim = Simulation(p, conditions=["aged"], task=Task(float(v), 60.0, objective="gait"))
+        res = sim.run(60.0, record=True, record_every=20)
+        speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+        assert not res.fell and abs(speed - float(v)) <= 0.05, (f.name, res.fall_reason, speed)
+
+
+@pytest.mark.parametrize("v, seed", [(v, s) for v in ("1.3", "1.0") for s in (1, 2, 3)])
+def test_the_kept_aged_seed_sets_start_from_the_1396_trial_young_sets(v: str, seed: int) -> None:
+    """The aged sets re-adapted from the 1,396-trial young seeds, kept in experiments/aged_seeds:
+    study aged-V-seedS, whose archive starts from exactly young-1.3-seedS-1396.toml."""
+    from geyer_env.controllers import params as pr
+
+    f = REPO / "experiments" / "aged_seeds" / f"aged-{v}-seed{seed}-1396.toml"
+    text, start = f.read_text(), pr.load(YOUNG_SEEDS_1396[seed - 1])
+    assert f"study 'aged-{v}-seed{seed}'" in text and "conditions [aged]" in text
+    assert f"--params experiments/human_gait/young-1.3-seed{seed}-1396.toml" in text
+    assert _archived_start(f"aged-{v}-seed{seed}") == start.to_dict()["reflex"]
+    assert pr.load(f).options == start.options
 
 
 def test_aged_seeds_short_scores_the_trends_over_the_three_seed_pairs(tmp_path: Path) -> None:
@@ -872,9 +945,14 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
 
 
 def _archived_start(study: str) -> dict:
-    """The reflex values a study started from, as its committed archive's header holds them."""
+    """The reflex values a study started from, as its committed archive's header holds them;
+    gains the study predates take their defaults, as its resume check fills them."""
+    from geyer_env.controllers import params as pr
+
     with (REPO / "experiments" / "studies" / f"{study}.jsonl").open() as f:
-        return json.loads(f.readline())["user_attrs"]["start_reflex"]
+        a = json.loads(f.readline())["user_attrs"]
+    return pr.from_mapping({"reflex": a["start_reflex"],
+                            "options": a.get("start_options") or {}}).to_dict()["reflex"]
 
 
 @pytest.mark.parametrize("aged, study, seed, young", [
