@@ -947,12 +947,10 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
 def _archived_start(study: str) -> dict:
     """The reflex values a study started from, as its committed archive's header holds them;
     gains the study predates take their defaults, as its resume check fills them."""
-    from geyer_env.controllers import params as pr
+    from geyer_env.optimize.study import stored_start
 
     with (REPO / "experiments" / "studies" / f"{study}.jsonl").open() as f:
-        a = json.loads(f.readline())["user_attrs"]
-    return pr.from_mapping({"reflex": a["start_reflex"],
-                            "options": a.get("start_options") or {}}).to_dict()["reflex"]
+        return stored_start(json.loads(f.readline())["user_attrs"]).to_dict()["reflex"]
 
 
 @pytest.mark.parametrize("aged, study, seed, young", [

@@ -665,8 +665,7 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
     # options and reflex gains (e.g. the swing-knee gains) the study predates took their
     # defaults (as a partial parameter file does): compare the stored set filled with them
     if "start_reflex" in a:
-        stored = pr.from_mapping({"reflex": a["start_reflex"],
-                                  "options": a.get("start_options") or {}})
+        stored = stored_start(a)
         if stored.to_dict()["reflex"] != start.to_dict()["reflex"] or \
                 stored.options != start.options:
             raise ConfigError(f"study '{study.study_name}' started from the set "
@@ -678,6 +677,14 @@ def _check_resume(study: optuna.Study, start: pr.ReflexParams, task: Task,
     for t in study.get_trials(deepcopy=False):
         past.update(t.distributions)
     spc.check_against_study(space, past)
+
+
+def stored_start(attrs: dict[str, Any]) -> pr.ReflexParams:
+    """The set a study started from, as its user attributes (or its archive's header) store
+    it: reflex gains and options the study predates take their defaults, as a partial
+    parameter file does."""
+    return pr.from_mapping({"reflex": attrs["start_reflex"],
+                            "options": attrs.get("start_options") or {}})
 
 
 def _create(study_name: str, storage: RDBStorage, cfg: Config, start: pr.ReflexParams,
