@@ -4,7 +4,7 @@
                                         [--fitness gait|force|metabolic] [--set RUN=PARAMS ...]
 
 The trio (``--fitness``): ``gait`` (default) is the predictive gait's representative seed pair
-(young ``experiments/params/young-1.3-seed2.toml``, ``aged-1.0``, ``aged-1.3``: the predictive
+(young ``experiments/params/young-1.3-seed3.toml``, ``aged-1.0``, ``aged-1.3``: the predictive
 objective, nine muscles, re-adapted under the aged condition; experiments/aged_seeds.md);
 ``force`` is the thesis' (chapter 4: ``young-1.3-thesis``, ``aged-1.0-thesis``,
 ``aged-1.3-thesis``, the thesis' speed + muscle-force fitness); ``metabolic`` the thesis' trio
@@ -33,7 +33,7 @@ REPO = runner.REPO
 
 #: the representative seed's young model: the young side of the shipped aged-1.0 / aged-1.3
 #: (the medoid seed of experiments/aged_seeds.py)
-GAIT_YOUNG = "experiments/params/young-1.3-seed2.toml"
+GAIT_YOUNG = "experiments/params/young-1.3-seed3.toml"
 # (run name, parameter set, conditions): the thesis' trio, the runs every variant swaps into
 MODELS = [("young", "young-1.3-thesis", []),
           ("aged-1.0", "aged-1.0-thesis", ["aged"]),

@@ -195,3 +195,29 @@ def test_the_aged_sensitivity_set_is_young_ss_pd_re_adapted_and_walks_faster():
     res = sim.run(60.0)
     assert not res.fall_reason and res.steps * sim.dt == pytest.approx(60.0)
     assert res.self_selected["mean_speed_m_s"] == pytest.approx(1.12, abs=0.02)
+
+
+def test_the_young_set_searched_again_from_the_aged_optimum_walks_at_its_documented_speed():
+    """experiments/self_selected/young-ss-pd-from-aged.toml (young-ss-pd's command started from
+    aged-ss-pd.toml, no condition; docs/optimisation.md): its study's archive starts from exactly
+    aged-ss-pd.toml and the header names objective, study and the stop rule's verdict; over
+    60 s it walks without falling at 0.955 m/s, as documented: the young model, from the aged
+    search's basin, still walks slower than the aged model there (1.12)."""
+    import json
+
+    from geyer_env.controllers import params as pr
+
+    f = REPO / "experiments" / "self_selected" / "young-ss-pd-from-aged.toml"
+    start = pr.load(REPO / "experiments" / "self_selected" / "aged-ss-pd.toml")
+    head = f.read_text().split("[reflex]")[0]
+    assert "objective gait-self-selected-per-distance" in head and "conditions []" in head
+    assert "Best trial of study 'young-ss-pd-from-aged' (the best that walks 60 s" in head
+    assert "stopped by the rule" in head and "NOT a model set" in head
+    with (REPO / "experiments" / "studies" / "young-ss-pd-from-aged.jsonl").open() as arch:
+        assert json.loads(arch.readline())["user_attrs"]["start_reflex"] == \
+            start.to_dict()["reflex"]
+    assert pr.load(f).options == start.options
+    sim = Simulation(str(f), task=Task(duration=60.0, objective=PD))
+    res = sim.run(60.0)
+    assert not res.fall_reason and res.steps * sim.dt == pytest.approx(60.0)
+    assert res.self_selected["mean_speed_m_s"] == pytest.approx(0.955, abs=0.02)
