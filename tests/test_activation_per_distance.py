@@ -171,53 +171,44 @@ def test_the_young_sensitivity_set_walks_60s_at_its_documented_speed():
     assert res.self_selected["mean_speed_m_s"] == pytest.approx(0.93, abs=0.02)
 
 
-def test_the_aged_sensitivity_set_is_young_ss_pd_re_adapted_and_walks_faster():
-    """experiments/self_selected/aged-ss-pd.toml (young-ss-pd re-adapted under the aged
-    condition with the same objective; docs/optimisation.md): its study's archive starts from
-    exactly young-ss-pd.toml, the header names objective, study, condition and the stop rule's
-    verdict; under --condition aged it walks 60 s without falling at 1.12 m/s, as documented:
-    faster than its young start (0.93), the measured answer under this objective."""
+def _check_derived_sensitivity_set(name: str, start: str, conditions: list[str],
+                                   speed: float) -> None:
+    """experiments/self_selected/NAME.toml: its study's archive starts from exactly the set
+    ``start`` (a file of experiments/self_selected), its header names the objective, the
+    conditions, the study and the stop rule's verdict, it keeps the start's options, and under
+    ``conditions`` it walks 60 s without falling at ``speed`` +- 0.02 m/s."""
     import json
 
     from geyer_env.controllers import params as pr
 
-    f = REPO / "experiments" / "self_selected" / "aged-ss-pd.toml"
-    young = pr.load(REPO / "experiments" / "self_selected" / "young-ss-pd.toml")
+    f = REPO / "experiments" / "self_selected" / f"{name}.toml"
+    first = pr.load(REPO / "experiments" / "self_selected" / f"{start}.toml")
     head = f.read_text().split("[reflex]")[0]
-    assert "objective gait-self-selected-per-distance" in head and "conditions [aged]" in head
-    assert "Best trial of study 'aged-ss-pd' (the best that walks 60 s" in head
+    assert "objective gait-self-selected-per-distance" in head
+    assert f"conditions [{', '.join(conditions)}]" in head
+    assert f"Best trial of study '{name}' (the best that walks 60 s" in head
     assert "stopped by the rule" in head and "NOT a model set" in head
-    with (REPO / "experiments" / "studies" / "aged-ss-pd.jsonl").open() as arch:
+    with (REPO / "experiments" / "studies" / f"{name}.jsonl").open() as arch:
         assert json.loads(arch.readline())["user_attrs"]["start_reflex"] == \
-            young.to_dict()["reflex"]
-    assert pr.load(f).options == young.options
-    sim = Simulation(str(f), conditions=["aged"], task=Task(duration=60.0, objective=PD))
+            first.to_dict()["reflex"]
+    assert pr.load(f).options == first.options
+    sim = Simulation(str(f), conditions=conditions, task=Task(duration=60.0, objective=PD))
     res = sim.run(60.0)
     assert not res.fall_reason and res.steps * sim.dt == pytest.approx(60.0)
-    assert res.self_selected["mean_speed_m_s"] == pytest.approx(1.12, abs=0.02)
+    assert res.self_selected["mean_speed_m_s"] == pytest.approx(speed, abs=0.02)
+
+
+def test_the_aged_sensitivity_set_is_young_ss_pd_re_adapted_and_walks_faster():
+    """experiments/self_selected/aged-ss-pd.toml (young-ss-pd re-adapted under the aged
+    condition with the same objective; docs/optimisation.md) walks 60 s under --condition aged
+    at 1.12 m/s, as documented: faster than its young start (0.93), the measured answer under
+    this objective."""
+    _check_derived_sensitivity_set("aged-ss-pd", "young-ss-pd", ["aged"], 1.12)
 
 
 def test_the_young_set_searched_again_from_the_aged_optimum_walks_at_its_documented_speed():
     """experiments/self_selected/young-ss-pd-from-aged.toml (young-ss-pd's command started from
-    aged-ss-pd.toml, no condition; docs/optimisation.md): its study's archive starts from exactly
-    aged-ss-pd.toml and the header names objective, study and the stop rule's verdict; over
-    60 s it walks without falling at 0.955 m/s, as documented: the young model, from the aged
-    search's basin, still walks slower than the aged model there (1.12)."""
-    import json
-
-    from geyer_env.controllers import params as pr
-
-    f = REPO / "experiments" / "self_selected" / "young-ss-pd-from-aged.toml"
-    start = pr.load(REPO / "experiments" / "self_selected" / "aged-ss-pd.toml")
-    head = f.read_text().split("[reflex]")[0]
-    assert "objective gait-self-selected-per-distance" in head and "conditions []" in head
-    assert "Best trial of study 'young-ss-pd-from-aged' (the best that walks 60 s" in head
-    assert "stopped by the rule" in head and "NOT a model set" in head
-    with (REPO / "experiments" / "studies" / "young-ss-pd-from-aged.jsonl").open() as arch:
-        assert json.loads(arch.readline())["user_attrs"]["start_reflex"] == \
-            start.to_dict()["reflex"]
-    assert pr.load(f).options == start.options
-    sim = Simulation(str(f), task=Task(duration=60.0, objective=PD))
-    res = sim.run(60.0)
-    assert not res.fall_reason and res.steps * sim.dt == pytest.approx(60.0)
-    assert res.self_selected["mean_speed_m_s"] == pytest.approx(0.955, abs=0.02)
+    aged-ss-pd.toml, no condition; docs/optimisation.md) walks 60 s at 0.955 m/s, as
+    documented: the young model, from the aged search's basin, still walks slower than the aged
+    model there (1.12)."""
+    _check_derived_sensitivity_set("young-ss-pd-from-aged", "aged-ss-pd", [], 0.955)
