@@ -644,6 +644,32 @@ def test_young_1_3_is_the_best_converged_seed_and_its_old_set_starts_the_self_se
         assert _archived_start(study) == old.to_dict()["reflex"], study
 
 
+def test_young_1_3_ends_its_swing_on_the_knee_limit_and_aged_1_3_does_not() -> None:
+    """The documented knee-limit stop (experiments/human_gait.md, aged_seeds.md): walking
+    young-1.3, the knee extends past its soft limit (5 deg of flexion) in terminal swing, off
+    ground contact, at > 10 rad/s, and the limit stops it with > 200 N m; aged-1.3 under
+    --condition aged ends its swing off the limit (no limit moment while its foot is off the
+    ground). 12-s walks recorded every step, after the first 4 s."""
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+
+    def swing_stops(params: str, conditions: list[str]) -> tuple[float, float]:
+        sim = Simulation(params, conditions=conditions, task=Task(target_speed=1.3,
+                                                                   duration=12.0))
+        res = sim.run(12.0, record=True, record_every=1)
+        late = res.column("time") > 4.0
+        swing = late & (res.load_full[:, 0] <= 0.0)
+        lim = np.abs(res.column("tau_limit_knee_r_Nm"))
+        stopped = swing & (lim > 1.0)
+        speed = np.abs(res.column("qvel_knee_r"))
+        return float(lim[swing].max()), float(speed[stopped].max()) if stopped.any() else 0.0
+
+    peak, speed = swing_stops("young-1.3", [])
+    assert peak > 200.0 and speed > 10.0, (peak, speed)
+    peak_aged, _ = swing_stops("aged-1.3", ["aged"])
+    assert peak_aged == 0.0, peak_aged
+
+
 def test_self_selected_terms_bins_the_archived_trials_by_speed(tmp_path: Path) -> None:
     """self_selected_terms.py on the committed young-self-selected archive: every trial that
     walked its 20 s has fitness = alive - the penalties it records (the terms are the fitness'
