@@ -110,52 +110,77 @@ def test_study_script_short(short_study) -> None:
     assert not avy._reusable(out / "young", 20.0, "young-1.3-thesis", [])
 
 
-def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(short_study,
-                                                                   tmp_path: Path) -> None:
-    """The counterfactual: each aged set with the named parameters of the young set (and only
-    those), walked under the study's conditions and scored against the study's young walk."""
-    from geyer_env.controllers import params as pr
+@pytest.fixture(scope="module")
+def thesis_short_study(tmp_path_factory) -> Path:
+    """The study script in short mode on the thesis' trio (``--fitness force``: sets that no
+    later re-ship changes), its output folder."""
+    cwd = tmp_path_factory.mktemp("study-force")
+    out = cwd / "s"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, str(EXP / "aged_vs_young.py"), "--short", "--fitness",
+                        "force", "--out", str(out)], capture_output=True, text=True, cwd=cwd,
+                       env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return out
 
-    study, _ = short_study
-    names = ["G_TA", "l_off_TA", "G_SOLTA"]
-    out, js = tmp_path / "r", tmp_path / "r.json"
+
+def _restore(study: Path, names: list[str], out: Path) -> tuple[dict, str]:
+    """restore_reflexes.py on ``study`` with the young set's ``names``, 10-s walks: its JSON and
+    its stdout."""
+    js = out.with_suffix(".json")
     env = dict(os.environ, PYTHONPATH=str(REPO))
     r = subprocess.run([sys.executable, str(EXP / "restore_reflexes.py"), str(study), "--names",
                         *names, "--duration", "10", "--out", str(out), "--json", str(js)],
-                       capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+                       capture_output=True, text=True, cwd=out.parent, env=env, timeout=300)
     assert r.returncode == 0, r.stderr
-    res = json.loads(js.read_text())
+    return json.loads(js.read_text()), r.stdout
+
+
+def test_restore_reflexes_walks_the_aged_sets_with_young_reflexes(thesis_short_study,
+                                                                   tmp_path: Path) -> None:
+    """The counterfactual: each aged set with the named parameters of the young set (and only
+    those), walked under the study's conditions and scored against the study's young walk; a
+    walk that falls is reported with its own time and no trends. On the thesis' trio (frozen
+    sets): young TA reflexes on both aged sets walk 10 s and move the ankle at heel strike;
+    young balance gains tip aged-1.3 over."""
+    from geyer_env.controllers import params as pr
+
+    study = thesis_short_study
     sets = json.loads((study / "study.json").read_text())["sets"]
+    before = {t["metric"]: t for t in json.loads((study / "study.json").read_text())["trends"]}
     young = pr.load(sets["young"])
-    walked = []
-    for a in ("aged-1.0", "aged-1.3"):
-        aged = pr.load(sets[a])
-        restored = pr.load(out / f"1-{a}" / "params.toml")
-        for n in pr.REFLEX_NAMES:
-            assert restored.reflex[n] == (young if n in names else aged).reflex[n], n
-        walk = json.loads((out / f"1-{a}" / "walk" / "summary.json").read_text())
-        assert [c["name"] for c in walk["conditions"]] == ["aged"]
-        got = res["results"][0][a]
-        # the tool reports the walk as it went: a fall with the walk's own time, no trends
-        assert got["fell"] == walk["fell"] and got["time_alive_s"] == walk["time_alive_s"]
-        s = res["summary"][a]
-        assert s["fell"] == int(walk["fell"])
-        if walk["fell"]:
-            assert s["mean_after"] is None and not got.get("after")
-            continue
-        walked.append(a)
-        assert len(got["after"]) == 23
-        # the TA reflexes set the ankle at heel strike: restored, the landing angle changes
-        before = {t["metric"]: t[a] for t in json.loads((study / "study.json").read_text())
-                  ["trends"]}
-        assert abs(got["after_values"]["ankle_heel_strike_angle"]
-                   - before["ankle_heel_strike_angle"]) > 0.5
-        if got["on_target"]:
-            assert s["mean_after"] == sum(got["after"].values())
-    # with the shipped pair, young TA reflexes tip aged-1.0 over within 10 s; aged-1.3 walks
-    assert walked, "no counterfactual walked: the scoring path went untested"
-    falls = " | ".join(f"{res['summary'][a]['fell']}/1" for a in ("aged-1.0", "aged-1.3"))
-    assert f"| fall | {falls} |" in r.stdout
+    fell = {}
+    for names, label in ((["G_TA", "l_off_TA", "G_SOLTA"], "ta"),
+                         (["k_p", "k_d", "theta_ref"], "balance")):
+        out = tmp_path / label
+        res, stdout = _restore(study, names, out)
+        for a in ("aged-1.0", "aged-1.3"):
+            aged = pr.load(sets[a])
+            restored = pr.load(out / f"1-{a}" / "params.toml")
+            for n in pr.REFLEX_NAMES:
+                assert restored.reflex[n] == (young if n in names else aged).reflex[n], n
+            walk = json.loads((out / f"1-{a}" / "walk" / "summary.json").read_text())
+            assert [c["name"] for c in walk["conditions"]] == ["aged"]
+            got = res["results"][0][a]
+            # the tool reports the walk as it went: a fall with the walk's own time, no trends
+            assert got["fell"] == walk["fell"] and got["time_alive_s"] == walk["time_alive_s"]
+            s = res["summary"][a]
+            assert s["fell"] == int(walk["fell"])
+            fell[label, a] = walk["fell"]
+            if walk["fell"]:
+                assert s["mean_after"] is None and not got.get("after")
+                continue
+            assert len(got["after"]) == 23
+            if label == "ta":  # the TA reflexes set the ankle at heel strike
+                assert abs(got["after_values"]["ankle_heel_strike_angle"]
+                           - before["ankle_heel_strike_angle"][a]) > 0.5
+            if got["on_target"]:
+                assert s["mean_after"] == sum(got["after"].values())
+        falls = " | ".join(f"{res['summary'][a]['fell']}/1" for a in ("aged-1.0", "aged-1.3"))
+        assert f"| fall | {falls} |" in stdout
+    assert fell == {("ta", "aged-1.0"): False, ("ta", "aged-1.3"): False,
+                    ("balance", "aged-1.0"): False, ("balance", "aged-1.3"): True}
+    env = dict(os.environ, PYTHONPATH=str(REPO))
     bad = subprocess.run([sys.executable, str(EXP / "restore_reflexes.py"), str(study),
                           "--names", "G_TAA"], capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and "unknown reflex parameter 'G_TAA'" in bad.stderr
