@@ -670,6 +670,35 @@ def test_young_1_3_ends_its_swing_on_the_knee_limit_and_aged_1_3_does_not() -> N
     assert peak_aged == 0.0, peak_aged
 
 
+def test_the_knee_limit_charged_ten_times_lowers_the_stop_but_keeps_it() -> None:
+    """experiments/human_gait/young-klim10-seed3.toml (young-1.3-seed3's study with the knee
+    limit charged 10x; experiments/human_gait.md): its archive starts from exactly
+    young-1.3-seed3, its header says the rule stopped it; over 60 s it walks at 1.3 +- 0.05 m/s,
+    and its knee-limit term (scored at the gait objective's weight) is about two thirds of
+    young-1.3-seed3's (documented 0.21 against 0.31 points) and far from zero: the stop stays."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+    from geyer_env.summary import summarize
+
+    f = REPO / "experiments" / "human_gait" / "young-klim10-seed3.toml"
+    head = f.read_text().split("[reflex]")[0]
+    assert "NOT a model set" in head and "--limit-penalty 15.7" in head
+    assert "stopped by the rule" in head
+    assert _archived_start("young-klim10-seed3") == pr.load(YOUNG_SEEDS[2]).to_dict()["reflex"]
+    terms = {}
+    for name, params in (("young", YOUNG_SEEDS[2]), ("klim10", f)):
+        sim = Simulation(str(params), task=Task(target_speed=1.3, duration=60.0,
+                                                objective="gait"))
+        res = sim.run(60.0, record=True, record_every=50)
+        assert not res.fall_reason, (name, res.fall_reason)
+        speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+        assert abs(speed - 1.3) <= 0.05, (name, speed)
+        terms[name] = res.terms["limit_knee"]
+    assert terms["young"] == pytest.approx(0.306, abs=0.005)
+    assert 0.15 < terms["klim10"] < 0.8 * terms["young"], terms
+
+
 def test_self_selected_terms_bins_the_archived_trials_by_speed(tmp_path: Path) -> None:
     """self_selected_terms.py on the committed young-self-selected archive: every trial that
     walked its 20 s has fitness = alive - the penalties it records (the terms are the fitness'
