@@ -573,8 +573,6 @@ def test_the_young_seed_sets_at_one_budget_share_model_objective_and_each_walk_1
 
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
-    from geyer_env.summary import summarize
 
     texts = [f.read_text() for f in YOUNG_SEEDS_1396]
     sets = [pr.load(f) for f in YOUNG_SEEDS_1396]
@@ -591,9 +589,8 @@ def test_the_young_seed_sets_at_one_budget_share_model_objective_and_each_walk_1
         for j in range(i + 1, 3):
             assert sets[i].reflex != sets[j].reflex
     for p in sets:
-        sim = Simulation(p, task=Task(1.3, 20.0, objective="gait"))
-        res = sim.run(20.0, record=True, record_every=20)
-        speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+        res, speed = _walk(p, task=Task(1.3, 20.0, objective="gait"), duration=20.0,
+                           record_every=20)
         assert not res.fell and abs(speed - 1.3) < 0.05, (p.name, res.fall_reason, speed)
 
 
@@ -606,8 +603,6 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
     1.3 +- 0.05 m/s without a fall."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
-    from geyer_env.summary import summarize
 
     f = YOUNG_SEEDS[seed - 1]
     cont = REPO / "experiments" / "human_gait" / f"young-1.3-seed{seed}-cont.toml"
@@ -620,9 +615,8 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
     start = pr.load(YOUNG_SEEDS_1396[seed - 1])
     assert p.options == start.options
     assert _archived_start(f"young-1.3-seed{seed}-cont") == start.to_dict()["reflex"]
-    sim = Simulation(p, task=Task(1.3, 60.0, objective="gait"))
-    res = sim.run(60.0, record=True, record_every=20)
-    speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+    res, speed = _walk(p, task=Task(1.3, 60.0, objective="gait"), duration=60.0,
+                       record_every=20)
     assert not res.fell and abs(speed - 1.3) <= 0.05, (res.fall_reason, res.time_alive, speed)
 
 
@@ -678,8 +672,6 @@ def test_the_knee_limit_charged_ten_times_lowers_the_stop_but_keeps_it() -> None
     young-1.3-seed3's (documented 0.21 against 0.31 points) and far from zero: the stop stays."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
-    from geyer_env.summary import summarize
 
     f = REPO / "experiments" / "human_gait" / "young-klim10-seed3.toml"
     head = f.read_text().split("[reflex]")[0]
@@ -688,11 +680,10 @@ def test_the_knee_limit_charged_ten_times_lowers_the_stop_but_keeps_it() -> None
     assert _archived_start("young-klim10-seed3") == pr.load(YOUNG_SEEDS[2]).to_dict()["reflex"]
     terms = {}
     for name, params in (("young", YOUNG_SEEDS[2]), ("klim10", f)):
-        sim = Simulation(str(params), task=Task(target_speed=1.3, duration=60.0,
-                                                objective="gait"))
-        res = sim.run(60.0, record=True, record_every=50)
+        res, speed = _walk(str(params), task=Task(target_speed=1.3, duration=60.0,
+                                                  objective="gait"),
+                           duration=60.0, record_every=50)
         assert not res.fall_reason, (name, res.fall_reason)
-        speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
         assert abs(speed - 1.3) <= 0.05, (name, speed)
         terms[name] = res.terms["limit_knee"]
     assert terms["young"] == pytest.approx(0.306, abs=0.005)
@@ -905,8 +896,6 @@ def test_the_aged_seed_sets_are_re_adapted_from_their_young_seed_like_it(v: str)
     aged condition at V +- 0.05 m/s (issue 18's target)."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
-    from geyer_env.summary import summarize
 
     for seed, f in enumerate(AGED_SEEDS[v], start=1):
         young = pr.load(YOUNG_SEEDS[seed - 1])
@@ -927,9 +916,8 @@ def test_the_aged_seed_sets_are_re_adapted_from_their_young_seed_like_it(v: str)
         assert _archived_start(f"aged-{v}-seed{seed}-cont") == young.to_dict()["reflex"]
         assert p.options == young.options  # same model variant and contact
         assert p.reflex != young.reflex
-        sim = Simulation(p, conditions=["aged"], task=Task(float(v), 60.0, objective="gait"))
-        res = sim.run(60.0, record=True, record_every=20)
-        speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+        res, speed = _walk(p, conditions=["aged"], task=Task(float(v), 60.0, objective="gait"),
+                           duration=60.0, record_every=20)
         assert not res.fell and abs(speed - float(v)) <= 0.05, (f.name, res.fall_reason, speed)
 
 
@@ -983,8 +971,6 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
     stopped it; it walks 60 s without a fall above v_min, at a speed of its own choosing."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
-    from geyer_env.summary import summarize
 
     f = REPO / "experiments" / "params" / "young-self-selected.toml"
     text, p = f.read_text(), pr.load(f)
@@ -993,10 +979,20 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
     assert "starting set 'young-1.3'" in text and "stopped by the rule" in text
     assert "the best that walks 60 s without falling" in text
     assert p.options == pr.load("young-1.3").options
-    sim = Simulation(p, task=Task(duration=60.0, objective="gait-self-selected"))
-    res = sim.run(60.0, record=True, record_every=20)
-    speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+    res, speed = _walk(p, task=Task(duration=60.0, objective="gait-self-selected"),
+                       duration=60.0, record_every=20)
     assert not res.fell and speed > 0.5, (res.fall_reason, speed)
+
+
+def _walk(params, *args, duration: float, record_every: int, **kwargs):
+    """A recorded walk of ``duration`` s of Simulation(params, *args, **kwargs): its Result and
+    its mean speed over the whole walk [m/s] (summary.json's ``mean_speed_m_s``)."""
+    from geyer_env.simulation import Simulation
+    from geyer_env.summary import summarize
+
+    sim = Simulation(params, *args, **kwargs)
+    res = sim.run(duration, record=True, record_every=record_every)
+    return res, summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
 
 
 def _archived_start(study: str) -> dict:
@@ -1024,8 +1020,6 @@ def test_the_self_selected_aged_set_is_the_young_one_re_adapted_and_walks_60s(
     set, exported with the walk check, walks 60 s under the aged condition without a fall,
     above v_min."""
     from geyer_env.controllers import params as pr
-    from geyer_env.simulation import Simulation
-    from geyer_env.summary import summarize
 
     f = REPO / aged
     text, p = f.read_text(), pr.load(f)
@@ -1036,9 +1030,7 @@ def test_the_self_selected_aged_set_is_the_young_one_re_adapted_and_walks_60s(
     start = pr.load(REPO / young)
     assert p.options == start.options
     assert _archived_start(study) == start.to_dict()["reflex"]
-    sim = Simulation(p, conditions=["aged"])
-    res = sim.run(60.0, record=True, record_every=20)
-    speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
+    res, speed = _walk(p, conditions=["aged"], duration=60.0, record_every=20)
     assert not res.fell and speed > 0.5, (res.fall_reason, res.time_alive, speed)
 
 
