@@ -4,6 +4,7 @@
                                    [--out runs/exo_aged] [--figure experiments/exo_aged.png]
                                    [--adapt-trials N] [--adapt-effort force|umberger|wang]
                                    [--adapt-sampler tpe|cmaes] [--adapt-converge]
+                                   [--adapt-sigma0 S]
                                    [--short] [--replot]
 
 Walks the trio's two aged sets (``--trio``, aged_vs_young.py's: ``gait``, the default, is
@@ -17,7 +18,10 @@ set is also re-adapted with the optimiser (``geyer-gait optimize --condition age
 separates the device from the extra optimisation, re-adapted the same way without the device.
 With ``--adapt-converge`` each re-adaptation runs until the project's stop rule stops it (best
 fitness up by less than 0.01 over the last 1300 complete trials; ``--adapt-trials`` is then the
-cap), as the aged sets themselves were found; ``--short`` re-adapts the last aged run only,
+cap), as the aged sets themselves were found; ``--adapt-sigma0 S`` sets CMA-ES' initial step (a
+fraction of each parameter's range, as ``optimize --sigma0``): a re-adaptation that starts at a
+converged optimum needs a small one (0.05, as the young continuations) before the stop rule can
+stop it; ``--short`` re-adapts the last aged run only,
 with 1-s trials (CI).
 Prints and writes (OUT/exo_aged.md, OUT/exo_aged.json) speed, cadence, step length, metabolic
 cost of transport (Umberger 2003, Wang 2012), device mean power and work per stride; draws one
@@ -98,12 +102,14 @@ def runs(duration: float, torques: tuple[float, ...], out: Path, trio: dict[str,
 
 
 def adapt(aged_run: str, model: str, peak: float, trials: int, out: Path, how: dict,
-          converge: bool = False, trial_s: float = ADAPT_TRIAL_S) -> dict:
+          converge: bool = False, trial_s: float = ADAPT_TRIAL_S,
+          sigma0: float | None = None) -> dict:
     """Re-adapt ``model``'s reflexes (the trio's aged run ``aged_run``) under ``aged`` (+ the exo at
     ``peak`` N m if > 0) with the fitness it was found with (its target speed, seed 1,
     ``trial_s``-second trials) and ``how``: the ``geyer-gait optimize`` objective, effort, space
     and sampler (aged_vs_young.ADAPTATION, as the set was found, or changed on the command
-    line); ``converge``: until the stop rule (CONVERGE) stops it, at most ``trials``; the
+    line); ``converge``: until the stop rule (CONVERGE) stops it, at most ``trials``;
+    ``sigma0``: CMA-ES' initial step (None: the sampler's default); the
     0 N m run is the control: the same extra optimisation without the device."""
     conds = ["aged"] + ([str(out / "conditions" / f"exo-ankle-{peak:g}Nm.toml")] if peak else [])
     name = f"{set_label(model)}-exo{peak:g}-adapted"
@@ -112,7 +118,8 @@ def adapt(aged_run: str, model: str, peak: float, trials: int, out: Path, how: d
                        trials=trials, target_speed=TARGET_SPEED[aged_run],
                        trial_duration=trial_s, seed=1, params=model, conditions=conds,
                        effort=how["effort"], export=toml, space=how["space"],
-                       objective=how["objective"], converge=CONVERGE if converge else None)
+                       objective=how["objective"], converge=CONVERGE if converge else None,
+                       sigma0=sigma0)
     (out / "studies").mkdir(parents=True, exist_ok=True)
     run(cmd, out)
     return {"name": name, "params": str(toml), "conditions": conds, "peak_torque_Nm": peak,
@@ -121,8 +128,9 @@ def adapt(aged_run: str, model: str, peak: float, trials: int, out: Path, how: d
 
 
 def study_state(name: str, db: Path) -> dict:
-    """Where a re-adaptation study stopped: its trials, complete trials, best fitness and
-    whether the stop rule stopped it (``converged``: the record optimize leaves, else None)."""
+    """Where a re-adaptation study stopped: its trials, complete trials, best fitness, the
+    CMA-ES step its last run used (None: the sampler's default) and whether the stop rule
+    stopped it (``converged``: the record optimize leaves, else None)."""
     import optuna
 
     from geyer_env.optimize.study import load_existing
@@ -132,6 +140,7 @@ def study_state(name: str, db: Path) -> dict:
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     return {"study_trials": len(study.trials), "study_complete_trials": len(done),
             "study_best": study.best_value if done else None,
+            "study_sigma0": study.user_attrs["runs"][-1].get("sigma0"),
             "study_converged": study.user_attrs.get("converged")}
 
 
@@ -260,6 +269,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="run each re-adaptation until the stop rule stops it (best up by < "
                         f"{CONVERGE[1]:g} over the last {CONVERGE[0]} complete trials), at "
                         "most --adapt-trials trials")
+    p.add_argument("--adapt-sigma0", type=float, default=None,
+                   help="CMA-ES' initial step of the re-adaptation, a fraction of each "
+                        "parameter's range (optimize --sigma0; default: the sampler's own); "
+                        "0.05 lets a re-adaptation started at a converged optimum settle")
     a = p.parse_args(argv)
     if a.duration <= 0:
         p.error("--duration must be > 0")
@@ -267,6 +280,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--adapt-trials must be >= 0")
     if a.adapt_converge and not a.adapt_trials:
         p.error("--adapt-converge needs --adapt-trials N (the cap)")
+    if a.adapt_sigma0 is not None and not a.adapt_trials:
+        p.error("--adapt-sigma0 needs --adapt-trials N")
     duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
     out = Path(a.out).resolve()
     if a.replot:  # the figure again from OUT/exo_aged.json and the runs in OUT
@@ -279,13 +294,16 @@ def main(argv: list[str] | None = None) -> int:
         how["effort"] = a.adapt_effort
     if a.adapt_sampler:
         how["sampler"] = a.adapt_sampler
+    if a.adapt_sigma0 is not None and how["sampler"] != "cmaes":
+        p.error(f"--adapt-sigma0 is CMA-ES' step: the re-adaptation's sampler is {how['sampler']} "
+                "(add --adapt-sampler cmaes)")
     rows = runs(duration, SHORT_TORQUES if a.short else PEAK_TORQUES, out, trio)
     if a.adapt_trials:
         peak = max(SHORT_TORQUES) if a.short else ADAPT_TORQUE
         for aged_run in AGED_RUNS[-1:] if a.short else AGED_RUNS:
             for p_ in (0.0, peak):
                 r = adapt(aged_run, trio[aged_run], p_, a.adapt_trials, out, how,
-                          converge=a.adapt_converge,
+                          converge=a.adapt_converge, sigma0=a.adapt_sigma0,
                           trial_s=SHORT_ADAPT_TRIAL_S if a.short else ADAPT_TRIAL_S)
                 r["command"] = simulate_cmd(r["name"], r["params"], r["conditions"], duration)
                 rows.append(r)
@@ -300,6 +318,7 @@ def main(argv: list[str] | None = None) -> int:
            "adaptation": how, "adapt_effort": how["effort"], "adapt_sampler": how["sampler"],
            "adapt_converge": ({"window": CONVERGE[0], "tol": CONVERGE[1]}
                               if a.adapt_converge else None),
+           "adapt_sigma0": a.adapt_sigma0,
            "runs": [{**r, "command": " ".join(r["command"]),
                      **({"optimize_command": " ".join(r["optimize_command"])}
                         if "optimize_command" in r else {})} for r in rows]}

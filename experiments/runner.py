@@ -69,14 +69,17 @@ def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target
                  trial_duration: float, seed: int, params: str, conditions: list[str],
                  effort: str | None, export: Path, gait_measures: dict | None = None,
                  space: str = "table1", objective: str | None = None,
-                 converge: tuple[int, float] | None = None) -> list[str]:
+                 converge: tuple[int, float] | None = None,
+                 sigma0: float | None = None) -> list[str]:
     """``geyer-gait optimize`` as the experiments run it: one worker (reproducible from the
     seed), the ``space`` (default the Table I space), a SQLite file ``storage``, the best set
     exported to ``export``; ``objective`` and ``effort`` None: the command's defaults (the
     thesis' objective; the objective's effort).
     ``gait_measures``: {flag: value} of the fitness' optional gait measures, e.g.
     {"--limit-penalty": 2.0}. ``converge``: (window, tol) of the stop rule
-    (``--converge-window``, ``--converge-tol``; ``trials`` is then the cap)."""
+    (``--converge-window``, ``--converge-tol``; ``trials`` is then the cap). ``sigma0``: CMA-ES'
+    initial step (``--sigma0``, a fraction of each parameter's range; None: the sampler's
+    default)."""
     cmd = ["geyer-gait", "optimize", "--study", study, "--storage", f"sqlite:///{storage}",
            "--sampler", sampler, "--trials", str(trials), "--workers", "1",
            "--target-speed", target_speed, "--duration", f"{trial_duration:g}",
@@ -92,6 +95,8 @@ def optimize_cmd(study: str, storage: Path, *, sampler: str, trials: int, target
         cmd += [flag, f"{value:g}"]
     if converge is not None:
         cmd += ["--converge-window", str(converge[0]), "--converge-tol", f"{converge[1]:g}"]
+    if sigma0 is not None:
+        cmd += ["--sigma0", f"{sigma0:g}"]
     return cmd
 
 

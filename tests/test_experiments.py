@@ -93,8 +93,23 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
         assert ("exo-ankle-10Nm.toml" in cmd) == (row["peak_torque_Nm"] == 10.0)
         assert row["study_trials"] == 2 and row["study_converged"] is None  # 2 < the window
         assert Path(row["params"]).is_file() and "time_alive_s" in row
+        assert row["study_sigma0"] is None and "--sigma0" not in cmd  # TPE: no step
     no_cap = run("exo_aged.py", "--short", "--out", str(out), "--adapt-converge", cwd=tmp_path)
     assert no_cap.returncode != 0 and "--adapt-converge needs --adapt-trials" in no_cap.stderr
+    tpe_step = run("exo_aged.py", "--trio", "force", "--short", "--out", str(out),
+                   "--adapt-trials", "2", "--adapt-sigma0", "0.05", cwd=tmp_path)
+    assert tpe_step.returncode != 0 and "--adapt-sigma0 is CMA-ES' step" in tpe_step.stderr
+    # with CMA-ES the step reaches the re-adaptation studies, which record it
+    step = run("exo_aged.py", "--trio", "force", "--short", "--out", str(tmp_path / "step"),
+               "--adapt-trials", "2", "--adapt-sampler", "cmaes", "--adapt-sigma0", "0.05",
+               cwd=tmp_path)
+    assert step.returncode == 0, step.stderr
+    res_step = json.loads((tmp_path / "step" / "exo_aged.json").read_text())
+    assert res_step["adapt_sigma0"] == 0.05
+    stepped = [row for row in res_step["runs"] if row.get("adapted_from")]
+    assert len(stepped) == 2 and all(
+        row["study_sigma0"] == 0.05 and "--sampler cmaes" in row["optimize_command"]
+        and "--sigma0 0.05" in row["optimize_command"] for row in stepped)
     assert res["sets"] == {"young": "young-1.3-thesis", "aged-1.0": "aged-1.0-thesis",
                            "aged-1.3": "aged-1.3-thesis"}
     rows = {row["name"].replace("-thesis", ""): row for row in res["runs"]}

@@ -224,6 +224,7 @@ def test_a_cmaes_study_stops_when_converged_and_says_so(tmp_path):
     done = [t for t in study.trials if t.state == TrialState.COMPLETE]
     assert 5 <= len(done) < 60
     assert study.user_attrs["converged"]["window"] == 4
+    assert study.user_attrs["runs"][-1]["sigma0"] == 0.05  # the step is stored with the run
     # the exported set's header says where the study stood: its trials and the rule's verdict
     r = cli("study-report", "c", "--export", "c.toml", "--out", "rep", cwd=tmp_path)
     assert r.returncode == 0, r.stderr

@@ -722,7 +722,7 @@ def _record_run(study: optuna.Study, cfg: Config, space: spc.Space, n_before: in
         study.set_user_attr("space_source", space.source)
     runs = list(a.get("runs", []))
     runs.append({"sampler": cfg.sampler, "seed": cfg.seed, "workers": cfg.workers,
-                 "trials": cfg.trials, "space": space.source,
+                 "trials": cfg.trials, "space": space.source, "sigma0": cfg.sigma0,
                  "started": _dt.datetime.now().isoformat(timespec="seconds"),
                  "versions": package_versions()})
     study.set_user_attr("runs", runs)
