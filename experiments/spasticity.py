@@ -1,13 +1,15 @@
 """Example: plantarflexor spasticity against healthy gait (thesis section 5.3.2, SCONE-style).
 
-    python experiments/spasticity.py [--params young-1.3] [--duration 30] [--out runs/spasticity]
+    python experiments/spasticity.py [--params SET] [--duration 30] [--out runs/spasticity]
                                      [--figure experiments/spasticity.png] [--short]
 
-Walks ``--params`` (default ``young-1.3``, the predictive young gait; ``young-1.3-thesis`` is
-the thesis' set) healthy, with the shipped ``spastic-plantarflexors`` condition (three
-seeds of its random stimulation factor), with the unilateral ``hemiparetic-r`` condition, and over a
-severity sweep of the stretch-velocity hyper-reflex gain (condition files written into
-OUT/conditions/, the shipped condition with only ``velocity_gain`` changed). Each run is
+Walks ``--params`` (default ``experiments/params/young-1.3-seed3.toml``, the predictive young
+gait the ageing study's representative pair starts from; ``young-1.3`` is the same optimum
+with the swing-knee brakes, ``young-1.3-thesis`` the thesis' set) healthy, with the shipped
+``spastic-plantarflexors`` condition (three seeds of its random stimulation factor), with the
+unilateral ``hemiparetic-r`` condition, and over a severity sweep of the stretch-velocity
+hyper-reflex gain (condition files written into OUT/conditions/, the shipped condition with
+only ``velocity_gain`` changed). Each run is
 simulated and analysed with the command line; the script prints and writes (OUT/spasticity.md,
 OUT/spasticity.json) a table of speed, cadence, step length, ankle and SOL/GAS quantities, and
 draws one figure: mean gait cycles healthy vs spastic (ankle angle, SOL and GAS stimulation,
@@ -36,7 +38,9 @@ from runner import (  # noqa: E402
     simulate_cmd,
 )
 
-PARAMS = "young-1.3"  # the default set: the predictive young gait
+#: the default set: the predictive young gait of the ageing study's representative pair
+#: (aged_vs_young.GAIT_YOUNG); experiments/spasticity.md has its results and young-1.3's
+PARAMS = str(Path(__file__).resolve().parent / "params" / "young-1.3-seed3.toml")
 SPASTIC = "spastic-plantarflexors"
 SEEDS = (0, 1, 2)
 VELOCITY_GAINS = (0.0, 0.1, 0.2, 0.4, 0.8)  # per l_opt/s; the shipped condition has 0.1

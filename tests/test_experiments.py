@@ -635,47 +635,70 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
     assert not res.fell and abs(speed - 1.3) <= 0.05, (res.fall_reason, res.time_alive, speed)
 
 
-def test_young_1_3_is_the_best_converged_seed_and_its_old_set_starts_the_self_selected_studies():
-    """The shipped young-1.3 is a copy of the converged seed-3 optimum (the one its rule, the
-    objective's own score over 60 s, picks); the set it replaced, kept as
-    experiments/human_gait/young-rfb-seed2.toml, is exactly where the young self-selected
-    studies started (their archives' start), so their commands resume from that file."""
+def test_young_1_3_is_the_braked_seed_3_optimum_and_its_old_sets_keep_their_studies():
+    """The shipped young-1.3 is a copy of young-kvkv-seed3 (the converged seed-3 optimum with
+    Song & Geyer 2015's two swing-knee brakes switched on, searched on to the stop rule; the
+    highest score over 60 s of every gait-objective optimum, the objective's own rule). That
+    study started from exactly start-kvkv.toml (its archive's start), which is young-1.3-seed3
+    with the two laws switched and the two brake gains set, nothing else changed. The set
+    young-1.3 was before that (young-rfb-seed2) is where the young self-selected studies
+    started, so their commands resume from that file."""
     from geyer_env.controllers import params as pr
     from geyer_env.paths import data_dir
 
     text = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
-    cont = REPO / "experiments" / "human_gait" / "young-1.3-seed3-cont.toml"
-    assert text.endswith(cont.read_text())
-    assert pr.load("young-1.3").reflex == pr.load(YOUNG_SEEDS[2]).reflex
-    old = pr.load(REPO / "experiments" / "human_gait" / "young-rfb-seed2.toml")
-    assert old.reflex != pr.load("young-1.3").reflex
+    hg = REPO / "experiments" / "human_gait"
+    kv = hg / "young-kvkv-seed3.toml"
+    assert text.endswith(kv.read_text()) and "stopped by the rule" in kv.read_text()
+    young, seed3 = pr.load("young-1.3"), pr.load(YOUNG_SEEDS[2])
+    assert (young.options["rf_swing_law"], young.options["bfsh_swing_law"]) == (
+        "knee_velocity", "knee_velocity")
+    start = pr.load(hg / "start-kvkv.toml")
+    assert _archived_start("young-kvkv-seed3") == start.to_dict()["reflex"]
+    s_start, s_seed3 = start.to_dict(), seed3.to_dict()
+    changed = {k for k in s_start["reflex"] if s_start["reflex"][k] != s_seed3["reflex"][k]}
+    assert changed == {"G_RF_knee_v", "G_BFSH_knee_v"}
+    assert {k for k in s_start["options"] if s_start["options"][k] != s_seed3["options"][k]} == {
+        "rf_swing_law", "bfsh_swing_law"}
+    old = pr.load(hg / "young-rfb-seed2.toml")
+    assert old.reflex != young.reflex
     for study in ("young-self-selected", "young-self-selected-seed2", "young-ss-pd"):
         assert _archived_start(study) == old.to_dict()["reflex"], study
 
 
-def test_young_1_3_ends_its_swing_on_the_knee_limit_and_aged_1_3_does_not() -> None:
-    """The documented knee-limit stop (experiments/human_gait.md, aged_seeds.md): walking
-    young-1.3, the knee extends past its soft limit (5 deg of flexion) in terminal swing, off
-    ground contact, at > 10 rad/s, and the limit stops it with > 200 N m; aged-1.3 under
-    --condition aged ends its swing off the limit (no limit moment while its foot is off the
-    ground). 12-s walks recorded every step, after the first 4 s."""
+def _swing_stops(params: str, conditions: list[str]) -> tuple[float, float, float]:
+    """12 s of ``params`` recorded every step, after the first 4 s, right leg with its foot off
+    the ground: the largest knee soft-limit moment [N m], the fastest knee rate while the limit
+    pushes with > 1 N m [rad/s] (0 if it never does), and the muscles' largest knee flexion
+    moment [N m, negative: the sign of the limit's moment against extension, which brakes the
+    extending knee]."""
     from geyer_env.fitness import Task
     from geyer_env.simulation import Simulation
 
-    def swing_stops(params: str, conditions: list[str]) -> tuple[float, float]:
-        sim = Simulation(params, conditions=conditions, task=Task(target_speed=1.3,
-                                                                   duration=12.0))
-        res = sim.run(12.0, record=True, record_every=1)
-        late = res.column("time") > 4.0
-        swing = late & (res.load_full[:, 0] <= 0.0)
-        lim = np.abs(res.column("tau_limit_knee_r_Nm"))
-        stopped = swing & (lim > 1.0)
-        speed = np.abs(res.column("qvel_knee_r"))
-        return float(lim[swing].max()), float(speed[stopped].max()) if stopped.any() else 0.0
+    sim = Simulation(params, conditions=conditions, task=Task(target_speed=1.3, duration=12.0))
+    res = sim.run(12.0, record=True, record_every=1)
+    swing = (res.column("time") > 4.0) & (res.load_full[:, 0] <= 0.0)
+    lim = np.abs(res.column("tau_limit_knee_r_Nm"))
+    stopped = swing & (lim > 1.0)
+    rate = np.abs(res.column("qvel_knee_r"))
+    return (float(lim[swing].max()), float(rate[stopped].max()) if stopped.any() else 0.0,
+            float(res.column("tau_muscle_knee_r_Nm")[swing].min()))
 
-    peak, speed = swing_stops("young-1.3", [])
-    assert peak > 200.0 and speed > 10.0, (peak, speed)
-    peak_aged, _ = swing_stops("aged-1.3", ["aged"])
+
+def test_the_swing_knee_brake_takes_the_stop_off_the_knee_limit() -> None:
+    """The documented knee-limit stop (experiments/human_gait.md, aged_seeds.md): walking
+    young-1.3-seed3 (RF's length reflex, BFSH on HAM's force), the knee extends past its soft
+    limit (5 deg of flexion) in terminal swing at > 10 rad/s and the limit stops it with
+    > 200 N m; young-1.3 (the same optimum with BFSH braking the knee's extension rate, searched
+    on) ends its swing with the limit under a tenth of that (measured 17 N m over 60 s), and
+    its muscles brake the knee harder (largest flexion moment in swing, measured -25 against
+    -16 N m); aged-1.3 under --condition aged ends its swing off the limit."""
+    peak, rate, moment = _swing_stops(str(YOUNG_SEEDS[2]), [])
+    assert peak > 200.0 and rate > 10.0, (peak, rate)
+    braked_peak, braked_rate, braked_moment = _swing_stops("young-1.3", [])
+    assert braked_peak < 0.1 * peak and braked_rate < 5.0, (braked_peak, braked_rate)
+    assert braked_moment < 1.3 * moment < 0.0, (braked_moment, moment)
+    peak_aged, _, _ = _swing_stops("aged-1.3", ["aged"])
     assert peak_aged == 0.0, peak_aged
 
 
@@ -982,8 +1005,9 @@ def test_aged_seeds_short_scores_the_trends_over_the_three_seed_pairs(tmp_path: 
 
 def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min() -> None:
     """young-self-selected.toml is the study of the self-selected objective (no target speed in
-    its header, v_min 0.5 m/s) from young-1.3 on the same model, run until the stop rule
-    stopped it; it walks 60 s without a fall above v_min, at a speed of its own choosing."""
+    its header, v_min 0.5 m/s) from the set young-1.3 was then (experiments/human_gait/
+    young-rfb-seed2.toml) on the same model, run until the stop rule stopped it; it walks 60 s
+    without a fall above v_min, at a speed of its own choosing."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
 
@@ -993,7 +1017,8 @@ def test_the_self_selected_young_set_has_no_target_speed_and_walks_above_v_min()
     assert "self-selected speed (v_min 0.5 m/s)" in text and "target speed 1.3" not in text
     assert "starting set 'young-1.3'" in text and "stopped by the rule" in text
     assert "the best that walks 60 s without falling" in text
-    assert p.options == pr.load("young-1.3").options
+    then = pr.load(REPO / "experiments" / "human_gait" / "young-rfb-seed2.toml")
+    assert p.options == then.options
     res, speed = _walk(p, task=Task(duration=60.0, objective="gait-self-selected"),
                        duration=60.0, record_every=20)
     assert not res.fell and speed > 0.5, (res.fall_reason, speed)

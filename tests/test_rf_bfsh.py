@@ -421,6 +421,24 @@ def test_the_shipped_local_rf_bfsh_space_is_local_plus_the_swing_knee_gains():
         sp.load("local-rf-bfsh").check_start(pr.load(name))
 
 
+@pytest.mark.parametrize("space, extra, start", [
+    ("local-knee-v", {"G_RF_knee_v": (0.0, 1.5), "G_BFSH_knee_v": (0.0, 1.0)}, "start-kvkv"),
+    ("local-rf-knee-v", {"G_RF_knee_v": (0.0, 1.5), "G_BFSH": (0.0, 2.0),
+                         "F_off_BFSH": (0.0, 0.3)}, "start-rfkv")])
+def test_the_shipped_knee_velocity_spaces_are_local_plus_the_active_brakes(space, extra, start):
+    """The spaces of the swing-knee brake studies (experiments/human_gait.md) are local plus the
+    gains of the laws their start switches on, and no gain of a law it switches off; their
+    studies' starts, and young-1.3 (the braked optimum) for local-knee-v, lie inside."""
+    from geyer_env.optimize import space as sp
+
+    local, kv = sp.load("local").ranges, sp.load(space)
+    assert space in sp.shipped() and all(kv.ranges[k] == local[k] for k in local)
+    assert {k: (kv.ranges[k].low, kv.ranges[k].high) for k in set(kv.ranges) - set(local)} == extra
+    kv.check_start(pr.load(REPO / "experiments" / "human_gait" / f"{start}.toml"))
+    if space == "local-knee-v":
+        kv.check_start(pr.load("young-1.3"))
+
+
 def test_the_shipped_scone_space_is_local_rf_bfsh_plus_the_scone_gains():
     from geyer_env.optimize import space as sp
 
