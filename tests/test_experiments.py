@@ -638,9 +638,7 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
 def test_young_1_3_is_the_braked_seed_3_optimum_and_its_old_sets_keep_their_studies():
     """The shipped young-1.3 is a copy of young-kvkv-seed3 (the converged seed-3 optimum with
     Song & Geyer 2015's two swing-knee brakes switched on, searched on to the stop rule; the
-    highest score over 60 s of every gait-objective optimum, the objective's own rule). That
-    study started from exactly start-kvkv.toml (its archive's start), which is young-1.3-seed3
-    with the two laws switched and the two brake gains set, nothing else changed. The set
+    highest score over 60 s of every gait-objective optimum, the objective's own rule). The set
     young-1.3 was before that (young-rfb-seed2) is where the young self-selected studies
     started, so their commands resume from that file."""
     from geyer_env.controllers import params as pr
@@ -650,20 +648,49 @@ def test_young_1_3_is_the_braked_seed_3_optimum_and_its_old_sets_keep_their_stud
     hg = REPO / "experiments" / "human_gait"
     kv = hg / "young-kvkv-seed3.toml"
     assert text.endswith(kv.read_text()) and "stopped by the rule" in kv.read_text()
-    young, seed3 = pr.load("young-1.3"), pr.load(YOUNG_SEEDS[2])
+    young = pr.load("young-1.3")
     assert (young.options["rf_swing_law"], young.options["bfsh_swing_law"]) == (
         "knee_velocity", "knee_velocity")
-    start = pr.load(hg / "start-kvkv.toml")
-    assert _archived_start("young-kvkv-seed3") == start.to_dict()["reflex"]
-    s_start, s_seed3 = start.to_dict(), seed3.to_dict()
-    changed = {k for k in s_start["reflex"] if s_start["reflex"][k] != s_seed3["reflex"][k]}
-    assert changed == {"G_RF_knee_v", "G_BFSH_knee_v"}
-    assert {k for k in s_start["options"] if s_start["options"][k] != s_seed3["options"][k]} == {
-        "rf_swing_law", "bfsh_swing_law"}
     old = pr.load(hg / "young-rfb-seed2.toml")
     assert old.reflex != young.reflex
     for study in ("young-self-selected", "young-self-selected-seed2", "young-ss-pd"):
         assert _archived_start(study) == old.to_dict()["reflex"], study
+
+
+BRAKED_STARTS = {1: "start-kvkv-seed1.toml", 2: "start-kvkv-seed2.toml", 3: "start-kvkv.toml"}
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_braked_seed_is_its_converged_seed_with_the_brakes_on_and_leaves_the_limit(seed):
+    """experiments/human_gait/young-kvkv-seedS.toml: its study started from exactly
+    start-kvkv(-seedS).toml (the archive's start), which is young-1.3-seedS with the two
+    swing-knee laws switched to knee_velocity and the two brake gains set, nothing else
+    changed; same objective and seed as young-1.3-seedS. Over 60 s it walks at 1.3 +- 0.05 m/s
+    and pays under a fifth of young-1.3-seedS's knee-limit term (measured 0.003-0.03 against
+    0.31-0.32 points): BFSH, not the limit, brakes its terminal swing."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+
+    hg = REPO / "experiments" / "human_gait"
+    f = hg / f"young-kvkv-seed{seed}.toml"
+    text, braked = f.read_text(), pr.load(f)
+    assert f"study 'young-kvkv-seed{seed}'" in text and f"seed {seed}\n" in text
+    assert "objective gait" in text and "the best that walks 60 s without falling" in text
+    start, unbraked = pr.load(hg / BRAKED_STARTS[seed]), pr.load(YOUNG_SEEDS[seed - 1])
+    assert _archived_start(f"young-kvkv-seed{seed}") == start.to_dict()["reflex"]
+    s_start, s_old = start.to_dict(), unbraked.to_dict()
+    assert {k for k in s_start["reflex"] if s_start["reflex"][k] != s_old["reflex"][k]} == {
+        "G_RF_knee_v", "G_BFSH_knee_v"}
+    assert {k for k in s_start["options"] if s_start["options"][k] != s_old["options"][k]} == {
+        "rf_swing_law", "bfsh_swing_law"}
+    assert braked.options == start.options
+    terms = {}
+    for name, params in (("braked", braked), ("unbraked", unbraked)):
+        res, speed = _walk(params, task=Task(1.3, 60.0, objective="gait"), duration=60.0,
+                           record_every=50)
+        assert not res.fell and abs(speed - 1.3) <= 0.05, (name, res.fall_reason, speed)
+        terms[name] = res.terms["limit_knee"]
+    assert terms["braked"] < 0.2 * terms["unbraked"], terms
 
 
 def _swing_stops(params: str, conditions: list[str]) -> tuple[float, float, float]:
