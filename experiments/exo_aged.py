@@ -282,6 +282,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--adapt-converge needs --adapt-trials N (the cap)")
     if a.adapt_sigma0 is not None and not a.adapt_trials:
         p.error("--adapt-sigma0 needs --adapt-trials N")
+    if a.adapt_sigma0 is not None and not 1e-4 <= a.adapt_sigma0 <= 0.5:
+        p.error(f"--adapt-sigma0 {a.adapt_sigma0:g} is outside [0.0001, 0.5] (a fraction of "
+                "each parameter's range)")
     duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
     out = Path(a.out).resolve()
     if a.replot:  # the figure again from OUT/exo_aged.json and the runs in OUT

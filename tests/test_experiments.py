@@ -99,6 +99,10 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
     tpe_step = run("exo_aged.py", "--trio", "force", "--short", "--out", str(out),
                    "--adapt-trials", "2", "--adapt-sigma0", "0.05", cwd=tmp_path)
     assert tpe_step.returncode != 0 and "--adapt-sigma0 is CMA-ES' step" in tpe_step.stderr
+    for bad in ("0.9", "nan"):
+        wide = run("exo_aged.py", "--short", "--out", str(out), "--adapt-trials", "2",
+                   "--adapt-sampler", "cmaes", "--adapt-sigma0", bad, cwd=tmp_path)
+        assert wide.returncode == 2 and "outside [0.0001, 0.5]" in wide.stderr, wide.stderr
     # with CMA-ES the step reaches the re-adaptation studies, which record it
     step = run("exo_aged.py", "--trio", "force", "--short", "--out", str(tmp_path / "step"),
                "--adapt-trials", "2", "--adapt-sampler", "cmaes", "--adapt-sigma0", "0.05",
