@@ -282,9 +282,14 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--adapt-converge needs --adapt-trials N (the cap)")
     if a.adapt_sigma0 is not None and not a.adapt_trials:
         p.error("--adapt-sigma0 needs --adapt-trials N")
-    if a.adapt_sigma0 is not None and not 1e-4 <= a.adapt_sigma0 <= 0.5:
-        p.error(f"--adapt-sigma0 {a.adapt_sigma0:g} is outside [0.0001, 0.5] (a fraction of "
-                "each parameter's range)")
+    if a.adapt_sigma0 is not None:
+        from geyer_env.errors import ConfigError
+        from geyer_env.optimize.study import check_sigma0
+
+        try:
+            check_sigma0(a.adapt_sigma0, "--adapt-sigma0")
+        except ConfigError as e:
+            p.error(str(e))
     duration = min(a.duration, SHORT_DURATION) if a.short else a.duration
     out = Path(a.out).resolve()
     if a.replot:  # the figure again from OUT/exo_aged.json and the runs in OUT

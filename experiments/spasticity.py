@@ -26,8 +26,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import aged_vs_young  # noqa: E402
 from runner import (  # noqa: E402
     GAIT_COLUMNS,
+    REPO,
     example_arguments,
     markdown_table,
     mean_cycle,
@@ -38,9 +40,9 @@ from runner import (  # noqa: E402
     simulate_cmd,
 )
 
-#: the default set: the predictive young gait of the ageing study's representative pair
-#: (aged_vs_young.GAIT_YOUNG); experiments/spasticity.md has its results and young-1.3's
-PARAMS = str(Path(__file__).resolve().parent / "params" / "young-1.3-seed3.toml")
+#: the default set: the predictive young gait of the ageing study's representative pair;
+#: experiments/spasticity.md has its results and young-1.3's
+PARAMS = str(REPO / aged_vs_young.GAIT_YOUNG)
 SPASTIC = "spastic-plantarflexors"
 SEEDS = (0, 1, 2)
 VELOCITY_GAINS = (0.0, 0.1, 0.2, 0.4, 0.8)  # per l_opt/s; the shipped condition has 0.1

@@ -683,10 +683,12 @@ def test_the_braked_seed_is_its_converged_seed_with_the_brakes_on_and_leaves_the
     start, unbraked = pr.load(hg / BRAKED_STARTS[seed]), pr.load(YOUNG_SEEDS[seed - 1])
     assert _archived_start(f"young-kvkv-seed{seed}") == start.to_dict()["reflex"]
     s_start, s_old = start.to_dict(), unbraked.to_dict()
-    assert {k for k in s_start["reflex"] if s_start["reflex"][k] != s_old["reflex"][k]} == {
-        "G_RF_knee_v", "G_BFSH_knee_v"}
-    assert {k for k in s_start["options"] if s_start["options"][k] != s_old["options"][k]} == {
-        "rf_swing_law", "bfsh_swing_law"}
+
+    def changed(part: str) -> set[str]:
+        return {k for k, v in s_start[part].items() if v != s_old[part][k]}
+
+    assert changed("reflex") == {"G_RF_knee_v", "G_BFSH_knee_v"}
+    assert changed("options") == {"rf_swing_law", "bfsh_swing_law"}
     assert braked.options == start.options
     terms = {}
     for name, params in (("braked", braked), ("unbraked", unbraked)):

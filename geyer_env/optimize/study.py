@@ -571,6 +571,19 @@ def _converge(cfg: Config) -> tuple[int, float, float | None] | None:
                                                      cfg.converge_settle)
 
 
+#: CMA-ES' initial step ``sigma0`` allowed, as a fraction of each parameter's range
+SIGMA0_RANGE = (1e-4, 0.5)
+
+
+def check_sigma0(sigma0: float, flag: str = "--sigma0") -> None:
+    """Raise ConfigError (naming ``flag`` and the range) unless ``sigma0`` is a finite number
+    within SIGMA0_RANGE."""
+    lo, hi = SIGMA0_RANGE
+    if not (math.isfinite(sigma0) and lo <= sigma0 <= hi):
+        raise ConfigError(f"{flag} {sigma0:g} is outside [{lo:g}, {hi:g}] (a fraction of each "
+                          "parameter's range)")
+
+
 def _check_config(cfg: Config) -> None:
     check_study_name(cfg.study)
     sm.check_available(cfg.sampler)
@@ -583,9 +596,7 @@ def _check_config(cfg: Config) -> None:
     if cfg.sigma0 is not None:
         if cfg.sampler != "cmaes":
             raise ConfigError(f"--sigma0 applies to --sampler cmaes only, not {cfg.sampler}")
-        if not (math.isfinite(cfg.sigma0) and 1e-4 <= cfg.sigma0 <= 0.5):
-            raise ConfigError(f"--sigma0 {cfg.sigma0:g} is outside [0.0001, 0.5] (a fraction "
-                              "of each parameter's range)")
+        check_sigma0(cfg.sigma0)
     if cfg.converge_window is not None and not (1 <= cfg.converge_window <= 10**7):
         raise ConfigError(f"--converge-window must be in 1..10000000 trials, got "
                           f"{cfg.converge_window}")
