@@ -639,26 +639,65 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
     assert not res.fell and abs(speed - 1.3) <= 0.05, (res.fall_reason, res.time_alive, speed)
 
 
-def test_young_1_3_is_the_braked_seed_3_optimum_and_its_old_sets_keep_their_studies():
-    """The shipped young-1.3 is a copy of young-kvkv-seed3 (the converged seed-3 optimum with
-    Song & Geyer 2015's two swing-knee brakes switched on, searched on to the stop rule; the
-    highest score over 60 s of every gait-objective optimum, the objective's own rule). The set
-    young-1.3 was before that (young-rfb-seed2) is where the young self-selected studies
-    started, so their commands resume from that file."""
+def test_young_1_3_is_the_rectified_hfl_seed_3_optimum_and_its_old_sets_keep_their_studies():
+    """The shipped young-1.3 is a copy of young-hamrect-seed3 (the braked seed-3 optimum with
+    GH10's printed swing HFL law, ham_hfl_rectified, searched on; the highest score over 60 s
+    of every gait-objective optimum, the objective's own rule). The set young-1.3 was before it
+    (young-kvkv-seed3, the braked seed 3) is that study's base, and the one before that
+    (young-rfb-seed2) is where the young self-selected studies started, so their commands
+    resume from that file."""
     from geyer_env.controllers import params as pr
     from geyer_env.paths import data_dir
 
     text = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
     hg = REPO / "experiments" / "human_gait"
-    kv = hg / "young-kvkv-seed3.toml"
-    assert text.endswith(kv.read_text()) and "stopped by the rule" in kv.read_text()
+    hr = hg / "young-hamrect-seed3.toml"
+    assert text.endswith(hr.read_text()) and "study 'young-hamrect-seed3'" in hr.read_text()
     young = pr.load("young-1.3")
+    assert young.options["ham_hfl_rectified"] is True
     assert (young.options["rf_swing_law"], young.options["bfsh_swing_law"]) == (
         "knee_velocity", "knee_velocity")
+    assert _archived_start("young-hamrect-seed3") == pr.load(
+        hg / "start-hamrect.toml").to_dict()["reflex"]
+    for old_file in ("young-kvkv-seed3.toml", "young-rfb-seed2.toml"):
+        assert pr.load(hg / old_file).reflex != young.reflex
     old = pr.load(hg / "young-rfb-seed2.toml")
-    assert old.reflex != young.reflex
     for study in ("young-self-selected", "young-self-selected-seed2", "young-ss-pd"):
         assert _archived_start(study) == old.to_dict()["reflex"], study
+
+
+def test_the_rectified_hfl_seeds_start_alike_and_converge_onto_one_gait() -> None:
+    """experiments/human_gait/young-hamrect-seed{1,2,3}.toml (issue 17, "GH10's printed swing
+    HFL law"): three optimiser seeds' studies from exactly start-hamrect.toml (the archives'
+    starts), with its options (ham_hfl_rectified on) and the same objective; over 60 s each
+    walks at 1.3 +- 0.05 m/s, with a peak vertical GRF at most 1.5 BW (documented 1.32-1.46)
+    and a hip range under the braked seed 3's (documented 49-57 against 57.3), and the three
+    meet the issue's repeatability target (documented: cadence spread 2.0 steps/min, worst
+    pair hip 4.0, knee 4.4 deg RMSE)."""
+    sys.path.insert(0, str(REPO / "experiments"))
+    import human_gait as hg
+
+    from geyer_env.controllers import params as pr
+
+    g = REPO / "experiments" / "human_gait"
+    start = pr.load(g / "start-hamrect.toml")
+    ref = hg.reference_at(hg.SPEED)
+    braked = hg.measure(str(g / "young-kvkv-seed3.toml"), 60.0, ref)
+    rows = []
+    for seed in (1, 2, 3):
+        f = g / f"young-hamrect-seed{seed}.toml"
+        text = f.read_text()
+        assert f"study 'young-hamrect-seed{seed}'" in text and f"seed {seed}\n" in text
+        assert "objective gait" in text and "starting set 'start-hamrect'" in text
+        assert _archived_start(f"young-hamrect-seed{seed}") == start.to_dict()["reflex"]
+        assert pr.load(f).options == start.options
+        row = hg.measure(str(f), 60.0, ref)
+        assert not row["fell"] and abs(row["speed_m_s"] - 1.3) <= 0.05, (seed, row["speed_m_s"])
+        assert row["peak_grf_BW"] <= 1.5, (seed, row["peak_grf_BW"])
+        assert row["hip_range_deg"] < braked["hip_range_deg"], (seed, row["hip_range_deg"])
+        rows.append(row)
+    rep = hg.repeatability(rows)
+    assert rep["repeatable"], rep
 
 
 BRAKED_STARTS = {1: "start-kvkv-seed1.toml", 2: "start-kvkv-seed2.toml", 3: "start-kvkv.toml"}
@@ -722,13 +761,15 @@ def test_the_swing_knee_brake_takes_the_stop_off_the_knee_limit() -> None:
     """The documented knee-limit stop (experiments/human_gait.md, aged_seeds.md): walking
     young-1.3-seed3 (RF's length reflex, BFSH on HAM's force), the knee extends past its soft
     limit (5 deg of flexion) in terminal swing at > 10 rad/s and the limit stops it with
-    > 200 N m; young-1.3 (the same optimum with BFSH braking the knee's extension rate, searched
-    on) ends its swing with the limit under a tenth of that (measured 17 N m over 60 s), and
+    > 200 N m; young-kvkv-seed3 (the same optimum with BFSH braking the knee's extension rate,
+    searched on) ends its swing with the limit under a tenth of that (measured 17 N m over
+    60 s), and
     its muscles brake the knee harder (largest flexion moment in swing, measured -25 against
     -16 N m); aged-1.3 under --condition aged ends its swing off the limit."""
     peak, rate, moment = _swing_stops(str(YOUNG_SEEDS[2]), [])
     assert peak > 200.0 and rate > 10.0, (peak, rate)
-    braked_peak, braked_rate, braked_moment = _swing_stops("young-1.3", [])
+    braked = str(REPO / "experiments" / "human_gait" / "young-kvkv-seed3.toml")
+    braked_peak, braked_rate, braked_moment = _swing_stops(braked, [])
     assert braked_peak < 0.1 * peak and braked_rate < 5.0, (braked_peak, braked_rate)
     assert braked_moment < 1.3 * moment < 0.0, (braked_moment, moment)
     peak_aged, _, _ = _swing_stops("aged-1.3", ["aged"])
@@ -1184,3 +1225,35 @@ def test_aged_seeds_export_writes_each_study_best_under_the_seed_header(tmp_path
     assert "--params experiments/params/young-1.3-seed1.toml " in head
     assert "Best trial of study 'aged-1.3-seed1-cont'" in head
     assert pr.load(h).reflex == pr.load(f).reflex
+
+
+def test_swing_landing_reads_the_braked_swing_and_its_heavier_landing(tmp_path: Path) -> None:
+    """experiments/swing_landing.py on the braked seed-3 optimum (young-kvkv-seed3) as is and
+    with RF's swing-knee brake at 0.3 s/rad (experiments/human_gait.md, "What the swing and the
+    landing do"; documented over 20 s: swing 0.42 against 0.56 s, swing knee 90 against 69
+    deg, centre of mass at -0.11 against -0.35 m/s at contact, landing peak 1.7 against 3.2
+    BW): with the brake RF reaches far higher activation, the knee peaks lower and straightens
+    sooner, the swing lasts longer and the body lands faster and harder; a case that falls is
+    refused with one line."""
+    out = tmp_path / "sl"
+    r = run("swing_landing.py", "--walk", "12", "--skip", "4", "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "swing_landing.json").read_text())
+    base, braked = res["cases"]
+    assert braked["overrides"] == {"G_RF_knee_v": 0.3} and base["overrides"] == {}
+    assert braked["swing_RF_peak"] > base["swing_RF_peak"] + 0.5
+    assert braked["swing_knee_peak_deg"] < base["swing_knee_peak_deg"] - 10.0
+    assert braked["knee_below_10deg_ms"] < base["knee_below_10deg_ms"] - 50.0
+    assert braked["swing_s"] > base["swing_s"] + 0.08
+    assert braked["com_vz_at_contact_m_s"] < base["com_vz_at_contact_m_s"] - 0.1 < 0.0
+    assert braked["landing_peak_grf_BW"] > base["landing_peak_grf_BW"] + 0.5
+    assert base["heel_first"] > 0.9 and 0.0 < base["forefoot_contact_ms"] < 120.0
+    # GH10's unrectified HAM->HFL term, not HFL's own length reflex, drives the swing hip
+    # (documented +0.80 against +0.06 of stimulation over the first 50 ms of swing)
+    assert base["hfl_drive_ham"] > 5.0 * abs(base["hfl_drive_length"]) > 0.0
+    assert _png_has_ink(out / "swing_landing.png")
+    case = "experiments/human_gait/young-kvkv-seed3.toml:ham_hfl_rectified=true"
+    bad = run("swing_landing.py", "--walk", "6", "--skip", "1", "--case", case,
+              "--out", str(out), cwd=tmp_path)
+    assert bad.returncode != 0
+    assert bad.stderr.strip().splitlines()[-1].startswith(f"--case {case}: fell at ")

@@ -417,7 +417,8 @@ def test_the_shipped_local_rf_bfsh_space_is_local_plus_the_swing_knee_gains():
     local, rfb = sp.load("local").ranges, sp.load("local-rf-bfsh").ranges
     assert set(rfb) - set(local) == {"G_RF", "l_off_RF", "G_BFSH", "F_off_BFSH"}
     assert all(rfb[k] == local[k] for k in local)
-    for name in ("young-1.3", "gh2010-rf-bfsh"):  # its studies' optimum and robust start
+    rfb_optimum = REPO / "experiments" / "human_gait" / "young-rfb-seed2.toml"
+    for name in (rfb_optimum, "gh2010-rf-bfsh"):  # its studies' optimum and robust start
         sp.load("local-rf-bfsh").check_start(pr.load(name))
 
 
@@ -428,7 +429,7 @@ def test_the_shipped_local_rf_bfsh_space_is_local_plus_the_swing_knee_gains():
 def test_the_shipped_knee_velocity_spaces_are_local_plus_the_active_brakes(space, extra, start):
     """The spaces of the swing-knee brake studies (experiments/human_gait.md) are local plus the
     gains of the laws their start switches on, and no gain of a law it switches off; their
-    studies' starts, and young-1.3 (the braked optimum) for local-knee-v, lie inside."""
+    studies' starts, and young-kvkv-seed3 (the braked optimum) for local-knee-v, lie inside."""
     from geyer_env.optimize import space as sp
 
     local, kv = sp.load("local").ranges, sp.load(space)
@@ -436,7 +437,45 @@ def test_the_shipped_knee_velocity_spaces_are_local_plus_the_active_brakes(space
     assert {k: (kv.ranges[k].low, kv.ranges[k].high) for k in set(kv.ranges) - set(local)} == extra
     kv.check_start(pr.load(REPO / "experiments" / "human_gait" / f"{start}.toml"))
     if space == "local-knee-v":
-        kv.check_start(pr.load("young-1.3"))
+        kv.check_start(pr.load(REPO / "experiments" / "human_gait" / "young-kvkv-seed3.toml"))
+
+
+@pytest.mark.parametrize("space, changed, start", [
+    ("space-hamrect.toml", {"G_HFL": (1.0, 4.0)}, "start-hamrect.toml"),
+    ("space-rf-brake-on.toml", {"G_RF_knee_v": (0.2, 1.5)}, "start-kvkv.toml")])
+def test_the_issue_17_study_spaces_are_local_knee_v_with_one_range_moved(space, changed, start):
+    """The spaces of young-hamrect-seedS (GH10's printed swing HFL law needs a far larger HFL
+    length gain) and of the diagnostic young-rfon-seed3 (RF's brake held on) are local-knee-v
+    with exactly one range moved; their studies' starts lie inside."""
+    from geyer_env.optimize import space as sp
+
+    hg = REPO / "experiments" / "human_gait"
+    base, moved = sp.load("local-knee-v").ranges, sp.load(hg / space)
+    assert set(moved.ranges) == set(base)
+    got = {k: (r.low, r.high) for k, r in moved.ranges.items() if r != base[k]}
+    assert got == changed
+    moved.check_start(pr.load(hg / start))
+
+
+def test_the_rectified_hfl_start_is_the_braked_seed_with_the_printed_law():
+    """start-hamrect.toml is young-kvkv-seed3 with the HAM->HFL term of swing HFL rectified
+    (ham_hfl_rectified) and the HFL length reflex raised by hand (G_HFL, l_off_HFL), nothing else
+    changed. Its other gains do not walk with the printed law: young-kvkv-seed3 rectified as
+    is falls within 5 s; the start walks 20 s at 1.3 +- 0.05 m/s."""
+    hg = REPO / "experiments" / "human_gait"
+    start, braked = pr.load(hg / "start-hamrect.toml"), pr.load(hg / "young-kvkv-seed3.toml")
+    s, b = start.to_dict(), braked.to_dict()
+    assert {k for k, v in s["reflex"].items() if v != b["reflex"][k]} == {"G_HFL", "l_off_HFL"}
+    assert {k for k, v in s["options"].items() if v != b["options"][k]} == {"ham_hfl_rectified"}
+    assert start.options["ham_hfl_rectified"] is True
+    fell = Simulation(braked.with_values(ham_hfl_rectified=True),
+                      task=Task(1.3, 5.0, objective="gait")).run(5.0)
+    assert fell.fell, fell.fall_reason
+    sim = Simulation(start, task=Task(1.3, 20.0, objective="gait"))
+    res = sim.run(20.0, record=True, record_every=20)
+    x = res.column("hip_x_m")
+    speed = (x[-1] - x[len(x) // 4]) / (res.column("time")[-1] - res.column("time")[len(x) // 4])
+    assert not res.fell and abs(speed - 1.3) < 0.05, (res.fall_reason, speed)
 
 
 def test_the_shipped_scone_space_is_local_rf_bfsh_plus_the_scone_gains():
@@ -451,5 +490,6 @@ def test_the_shipped_scone_space_is_local_rf_bfsh_plus_the_scone_gains():
     assert got == {"G_HAMRF": (0.0, 8.0, False), "l_off_HAMRF": (0.6, 1.1, False),
                    "G_RF_stance": (0.0, 3.0, False)}
     assert scone.names[-3:] == ["G_HAMRF", "l_off_HAMRF", "G_RF_stance"]
-    for name in ("young-1.3", "gh2010-rf-bfsh"):  # the gains' defaults lie inside
+    rfb_optimum = REPO / "experiments" / "human_gait" / "young-rfb-seed2.toml"
+    for name in (rfb_optimum, "gh2010-rf-bfsh"):  # the gains' defaults lie inside
         scone.check_start(pr.load(name))
