@@ -42,6 +42,7 @@ from geyer_env.muscles import (
     muscle_labels,
 )
 from geyer_env.simulation import Simulation
+from geyer_env.summary import summarize
 
 REPO = Path(__file__).resolve().parent.parent
 NINE = pr.load("default").with_values(muscle_set="rf_bfsh")
@@ -473,8 +474,7 @@ def test_the_rectified_hfl_start_is_the_braked_seed_with_the_printed_law():
     assert fell.fell, fell.fall_reason
     sim = Simulation(start, task=Task(1.3, 20.0, objective="gait"))
     res = sim.run(20.0, record=True, record_every=20)
-    x = res.column("hip_x_m")
-    speed = (x[-1] - x[len(x) // 4]) / (res.column("time")[-1] - res.column("time")[len(x) // 4])
+    speed = summarize(res, sim.biped.body_weight)["mean_speed_m_s"]
     assert not res.fell and abs(speed - 1.3) < 0.05, (res.fall_reason, speed)
 
 
