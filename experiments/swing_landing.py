@@ -195,6 +195,13 @@ def measure(case: str, walk: float, skip: float) -> dict:
     return out
 
 
+def case_label(case: str) -> str:
+    """A case's legend label: a file's stem or a shipped name as written ("young-1.3" has no
+    suffix ".3"), then its overrides: ``young-1.3 (G_RF_knee_v=0.05)``."""
+    name, _, sets = case.partition(":")
+    return (Path(name).stem if name.endswith(".toml") else name) + (f" ({sets})" if sets else "")
+
+
 def figure(path: Path, rows: list[dict]) -> None:
     import matplotlib
 
@@ -204,8 +211,7 @@ def figure(path: Path, rows: list[dict]) -> None:
     fig, ax = plt.subplots(1, 4, figsize=(15, 3.6))
     for r in rows:
         ms = r["swing_ms"]
-        name, _, sets = r["case"].partition(":")
-        label = Path(name).stem + (f" ({sets})" if sets else "")
+        label = case_label(r["case"])
         ax[0].plot(ms, r["swing_course"]["hip"], label=label)
         ax[1].plot(ms, r["swing_course"]["knee"])
         ax[2].plot(ms, r["swing_course"]["A_HFL"], label="HFL" if r is rows[0] else None)

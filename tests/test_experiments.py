@@ -76,13 +76,16 @@ def test_spasticity_example_short(tmp_path: Path) -> None:
 def test_exo_aged_example_short(tmp_path: Path) -> None:
     """The thesis' trio: its aged sets push off at the time the shipped profile assumes; each is
     re-adapted with the device and, as the control, without it (real studies on SQLite, the
-    stop rule's flags passed on, each study's state recorded)."""
+    stop rule's flags and CMA-ES' step passed on, each study's state recorded); the default
+    re-adaptation of this trio is TPE's, which takes no step."""
     out = tmp_path / "exo"
     r = run("exo_aged.py", "--trio", "force", "--short", "--out", str(out), "--adapt-trials",
-            "2", "--adapt-converge", cwd=tmp_path)
+            "2", "--adapt-converge", "--adapt-sampler", "cmaes", "--adapt-sigma0", "0.05",
+            cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "exo_aged.json").read_text())
     assert res["adapt_trials"] == 2 and res["adapt_converge"] == {"window": 1300, "tol": 0.01}
+    assert res["adapt_sigma0"] == 0.05 and res["adapt_sampler"] == "cmaes"
     adapted = [row for row in res["runs"] if row.get("adapted_from")]
     assert sorted(row["name"] for row in adapted) == [
         f"aged-1.3-thesis-exo{p}-adapted" for p in (0, 10)]  # --short: the last aged run
@@ -93,7 +96,9 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
         assert ("exo-ankle-10Nm.toml" in cmd) == (row["peak_torque_Nm"] == 10.0)
         assert row["study_trials"] == 2 and row["study_converged"] is None  # 2 < the window
         assert Path(row["params"]).is_file() and "time_alive_s" in row
-        assert row["study_sigma0"] is None and "--sigma0" not in cmd  # TPE: no step
+        # the step reaches the re-adaptation study, which records it
+        assert row["study_sigma0"] == 0.05 and "--sampler cmaes" in cmd
+        assert "--sigma0 0.05" in cmd
     no_cap = run("exo_aged.py", "--short", "--out", str(out), "--adapt-converge", cwd=tmp_path)
     assert no_cap.returncode != 0 and "--adapt-converge needs --adapt-trials" in no_cap.stderr
     tpe_step = run("exo_aged.py", "--trio", "force", "--short", "--out", str(out),
@@ -103,17 +108,21 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
         wide = run("exo_aged.py", "--short", "--out", str(out), "--adapt-trials", "2",
                    "--adapt-sampler", "cmaes", "--adapt-sigma0", bad, cwd=tmp_path)
         assert wide.returncode == 2 and "outside [0.0001, 0.5]" in wide.stderr, wide.stderr
-    # with CMA-ES the step reaches the re-adaptation studies, which record it
-    step = run("exo_aged.py", "--trio", "force", "--short", "--out", str(tmp_path / "step"),
-               "--adapt-trials", "2", "--adapt-sampler", "cmaes", "--adapt-sigma0", "0.05",
-               cwd=tmp_path)
-    assert step.returncode == 0, step.stderr
-    res_step = json.loads((tmp_path / "step" / "exo_aged.json").read_text())
-    assert res_step["adapt_sigma0"] == 0.05
-    stepped = [row for row in res_step["runs"] if row.get("adapted_from")]
-    assert len(stepped) == 2 and all(
-        row["study_sigma0"] == 0.05 and "--sampler cmaes" in row["optimize_command"]
-        and "--sigma0 0.05" in row["optimize_command"] for row in stepped)
+    # the trio's own re-adaptation (TPE, as its aged sets were found): no step passed or
+    # recorded; one real study, run by the function the script calls
+    sys.path.insert(0, str(REPO / "experiments"))
+    import aged_vs_young
+    from exo_aged import adapt, exo_torque_by_phase, runs
+
+    tpe_out = tmp_path / "tpe"
+    trio = aged_vs_young.trio("force")
+    runs(1.0, (0.0, 10.0), tpe_out, trio)  # writes the exo condition files
+    how = dict(aged_vs_young.ADAPTATION["force"])
+    assert how["sampler"] == "tpe"
+    tpe = adapt("aged-1.3", trio["aged-1.3"], 10.0, 2, tpe_out, how, converge=True, trial_s=1.0)
+    assert tpe["study_sigma0"] is None and "--sigma0" not in tpe["optimize_command"]
+    assert "--sampler tpe" in " ".join(tpe["optimize_command"])
+    assert tpe["study_trials"] == 2 and Path(tpe["params"]).is_file()
     assert res["sets"] == {"young": "young-1.3-thesis", "aged-1.0": "aged-1.0-thesis",
                            "aged-1.3": "aged-1.3-thesis"}
     rows = {row["name"].replace("-thesis", ""): row for row in res["runs"]}
@@ -124,9 +133,6 @@ def test_exo_aged_example_short(tmp_path: Path) -> None:
         # the device pushes the ankle into plantarflexion at push-off: positive net work
         assert exo["device_mean_power_W"] > 0 and exo["device_work_per_stride_J"] > 0
     # the device torque over its gait phase follows the declared profile: 10 N m at 48 %
-    sys.path.insert(0, str(REPO / "experiments"))
-    from exo_aged import exo_torque_by_phase
-
     phase, tau = exo_torque_by_phase(out / "aged-1.3-thesis-exo10")
     assert 47.0 <= phase[int(np.nanargmax(tau))] <= 49.0
     assert abs(float(np.nanmax(tau)) - 10.0) < 0.5 and abs(float(np.nanmean(tau[70:]))) < 1e-9
@@ -1257,3 +1263,27 @@ def test_swing_landing_reads_the_braked_swing_and_its_heavier_landing(tmp_path: 
               "--out", str(out), cwd=tmp_path)
     assert bad.returncode != 0
     assert bad.stderr.strip().splitlines()[-1].startswith(f"--case {case}: fell at ")
+
+
+def test_a_light_rf_brake_on_the_rectified_young_gives_a_persons_swing_knee_at_a_price(
+        tmp_path: Path) -> None:
+    """The shipped young-1.3 (rectified swing HFL law) with RF's brake at 0.05 s/rad, not
+    re-tuned (experiments/human_gait.md, "What the swing and the landing do"; documented over
+    20 s: swing knee 80 -> 68 deg, inside the adults' 50-72, but the swing 0.41 -> 0.56 s, 113 ->
+    91 steps/min, the landing 1.3 -> 2.6 BW and the 20-s score 98.82 -> 98.13)."""
+    out = tmp_path / "rf"
+    r = run("swing_landing.py", "--walk", "12", "--skip", "4", "--case", "young-1.3",
+            "--case", "young-1.3:G_RF_knee_v=0.05", "--out", str(out), "--name", "rf",
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    base, braked = json.loads((out / "rf.json").read_text())["cases"]
+    assert base["swing_knee_peak_deg"] > 72.0 > braked["swing_knee_peak_deg"] > 50.0
+    assert braked["swing_RF_peak"] > base["swing_RF_peak"] + 0.1
+    assert braked["swing_s"] > base["swing_s"] + 0.1
+    assert braked["landing_peak_grf_BW"] > base["landing_peak_grf_BW"] + 1.0
+    assert braked["gait_fitness"] < base["gait_fitness"] - 0.3
+    sys.path.insert(0, str(REPO / "experiments"))
+    from swing_landing import case_label
+
+    assert case_label("young-1.3:G_RF_knee_v=0.05") == "young-1.3 (G_RF_knee_v=0.05)"
+    assert case_label("experiments/human_gait/young-kvkv-seed3.toml") == "young-kvkv-seed3"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,13 +17,23 @@ EXP = REPO / "experiments"
 # the study compares against the human reference data of shared/ (beside the checkout in CI)
 
 
-def test_study_notebook_short(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_study_notebook_short(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                              short_study, thesis_short_study) -> None:
+    """The notebook in short mode, in folders that already hold the script's short studies of
+    both trios: the notebook keeps those walks (its default, GEYER_STUDY_REUSE=1) and runs the
+    rest (the examples, the comparisons, the figures)."""
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
     pytest.importorskip("ipykernel")
+    study_out, study_run = short_study
+    assert study_run.returncode == 0, study_run.stderr
+    shutil.copytree(study_out, tmp_path / "nb")
+    shutil.copytree(thesis_short_study, tmp_path / "nb-force")
+    walked = {(d, n): (tmp_path / d / n / "summary.json").stat().st_mtime_ns
+              for d in ("nb", "nb-force") for n in ("young", "aged-1.0", "aged-1.3")}
     monkeypatch.setenv("GEYER_STUDY_SHORT", "1")
     monkeypatch.setenv("GEYER_STUDY_OUT", str(tmp_path / "nb"))
-    monkeypatch.setenv("GEYER_STUDY_REUSE", "0")
+    monkeypatch.delenv("GEYER_STUDY_REUSE", raising=False)
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
         [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]))
     monkeypatch.setenv("MPLBACKEND", "Agg")
@@ -45,6 +56,8 @@ def test_study_notebook_short(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     assert (tmp_path / "nb" / "exo" / "exo_aged.json").is_file()
     assert (tmp_path / "nb-force" / "study.json").is_file()
     assert not (tmp_path / "nb" / "young" / "figures").exists()  # short mode: no figures
+    assert walked == {(d, n): (tmp_path / d / n / "summary.json").stat().st_mtime_ns
+                      for d, n in walked}  # the script's walks were kept, not walked again
 
 
 @pytest.fixture(scope="module")
