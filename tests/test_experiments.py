@@ -1265,15 +1265,17 @@ def test_swing_landing_reads_the_braked_swing_and_its_heavier_landing(tmp_path: 
     assert bad.stderr.strip().splitlines()[-1].startswith(f"--case {case}: fell at ")
 
 
-def test_a_light_rf_brake_on_the_rectified_young_gives_a_persons_swing_knee_at_a_price(
+def test_a_light_rf_brake_on_the_rectified_seed3_gives_a_persons_swing_knee_at_a_price(
         tmp_path: Path) -> None:
-    """The shipped young-1.3 (rectified swing HFL law) with RF's brake at 0.05 s/rad, not
-    re-tuned (experiments/human_gait.md, "What the swing and the landing do"; documented over
-    20 s: swing knee 80 -> 68 deg, inside the adults' 50-72, but the swing 0.41 -> 0.56 s, 113 ->
-    91 steps/min, the landing 1.3 -> 2.6 BW and the 20-s score 98.82 -> 98.13)."""
+    """The rectified-HFL seed 3 (young-hamrect-seed3, young-1.3 when measured) with RF's brake
+    at 0.05 s/rad, not re-tuned (experiments/human_gait.md, "What the swing and the landing
+    do"; documented over 20 s: swing knee 80 -> 68 deg, inside the adults' 50-72, but the swing
+    0.41 -> 0.56 s, 113 -> 91 steps/min, the landing 1.3 -> 2.6 BW and the 20-s score 98.82 ->
+    98.13)."""
     out = tmp_path / "rf"
-    r = run("swing_landing.py", "--walk", "12", "--skip", "4", "--case", "young-1.3",
-            "--case", "young-1.3:G_RF_knee_v=0.05", "--out", str(out), "--name", "rf",
+    young = "experiments/human_gait/young-hamrect-seed3.toml"  # young-1.3 when measured
+    r = run("swing_landing.py", "--walk", "12", "--skip", "4", "--case", young,
+            "--case", f"{young}:G_RF_knee_v=0.05", "--out", str(out), "--name", "rf",
             cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     base, braked = json.loads((out / "rf.json").read_text())["cases"]
