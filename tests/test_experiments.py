@@ -645,27 +645,36 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
     assert not res.fell and abs(speed - 1.3) <= 0.05, (res.fall_reason, res.time_alive, speed)
 
 
-def test_young_1_3_is_the_rectified_hfl_seed_3_optimum_and_its_old_sets_keep_their_studies():
-    """The shipped young-1.3 is a copy of young-hamrect-seed3 (the braked seed-3 optimum with
-    GH10's printed swing HFL law, ham_hfl_rectified, searched on; the highest score over 60 s
-    of every gait-objective optimum, the objective's own rule). The set young-1.3 was before it
-    (young-kvkv-seed3, the braked seed 3) is that study's base, and the one before that
-    (young-rfb-seed2) is where the young self-selected studies started, so their commands
-    resume from that file."""
+def test_young_1_3_is_the_widened_rectified_seed_3_optimum_and_its_old_sets_keep_their_studies():
+    """The shipped young-1.3 is a copy of young-hamrect-wide-seed3: the rectified-HFL seed-3
+    optimum (young-hamrect-seed3, young-1.3 before it; GH10's printed swing HFL law,
+    ham_hfl_rectified) searched on in space-hamrect-wide.toml from exactly that file, with
+    HFL's length gain now back inside Table I +- 25 % (documented 0.31); the highest score over
+    60 s of every gait-objective optimum, the objective's own rule. The set before that
+    (young-kvkv-seed3, the braked seed 3) is the rectified studies' base, and young-rfb-seed2
+    is where the young self-selected studies started, so their commands resume from those
+    files."""
     from geyer_env.controllers import params as pr
+    from geyer_env.optimize import space as sp
     from geyer_env.paths import data_dir
 
     text = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
     hg = REPO / "experiments" / "human_gait"
-    hr = hg / "young-hamrect-seed3.toml"
-    assert text.endswith(hr.read_text()) and "study 'young-hamrect-seed3'" in hr.read_text()
+    wide = hg / "young-hamrect-wide-seed3.toml"
+    assert text.endswith(wide.read_text()) and "study 'young-hamrect-wide-seed3'" in text
+    assert "stopped by the rule" in text and "objective gait" in text
     young = pr.load("young-1.3")
     assert young.options["ham_hfl_rectified"] is True
     assert (young.options["rf_swing_law"], young.options["bfsh_swing_law"]) == (
         "knee_velocity", "knee_velocity")
+    before = pr.load(hg / "young-hamrect-seed3.toml")
+    assert _archived_start("young-hamrect-wide-seed3") == before.to_dict()["reflex"]
+    assert young.options == before.options
+    local = sp.load("local").ranges["G_HFL"]
+    assert local.low <= young.reflex["G_HFL"] <= local.high < before.reflex["G_HFL"]
     assert _archived_start("young-hamrect-seed3") == pr.load(
         hg / "start-hamrect.toml").to_dict()["reflex"]
-    for old_file in ("young-kvkv-seed3.toml", "young-rfb-seed2.toml"):
+    for old_file in ("young-hamrect-seed3.toml", "young-kvkv-seed3.toml", "young-rfb-seed2.toml"):
         assert pr.load(hg / old_file).reflex != young.reflex
     old = pr.load(hg / "young-rfb-seed2.toml")
     for study in ("young-self-selected", "young-self-selected-seed2", "young-ss-pd"):
