@@ -1298,3 +1298,45 @@ def test_a_light_rf_brake_on_the_rectified_seed3_gives_a_persons_swing_knee_at_a
 
     assert case_label("young-1.3:G_RF_knee_v=0.05") == "young-1.3 (G_RF_knee_v=0.05)"
     assert case_label("experiments/human_gait/young-kvkv-seed3.toml") == "young-kvkv-seed3"
+
+
+def test_the_wider_bounds_seeds_continue_their_rectified_optima_and_each_scores_higher():
+    """experiments/human_gait/young-hamrect-wide-seed{1,2,3}.toml (issue 17, "Wider bounds for
+    the rectified law"): each study started from exactly its rectified seed's exported optimum,
+    in space-hamrect-wide.toml, and was stopped by the rule; each exported set re-walks its
+    trial's 20-s fitness (the gait objective) and beats the set it started from on it
+    (documented 98.945 / 98.874 / 99.009 against 98.770 / 98.674 / 98.817); seeds 1 and 3 take
+    HFL's length gain back into Table I's +-25 % (documented 0.28, 0.31), seed 2 does not
+    (1.27)."""
+    import re
+
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.optimize import space as sp
+    from geyer_env.simulation import Simulation
+
+    g = REPO / "experiments" / "human_gait"
+    wide = sp.load(g / "space-hamrect-wide.toml").ranges
+    local = sp.load("local").ranges["G_HFL"]
+    assert wide["G_HFL"].low < local.low and wide["k_d"].high > sp.load("local").ranges[
+        "k_d"].high
+
+    def score(p) -> float:
+        return Simulation(p, task=Task(1.3, 20.0, objective="gait")).run(20.0).episode_return
+
+    in_table_i = []
+    for seed in (1, 2, 3):
+        f = g / f"young-hamrect-wide-seed{seed}.toml"
+        text = f.read_text()
+        start = pr.load(g / f"young-hamrect-seed{seed}.toml")
+        assert f"study 'young-hamrect-wide-seed{seed}'" in text and f"seed {seed}\n" in text
+        assert "stopped by the rule" in text and "objective gait" in text
+        assert _archived_start(f"young-hamrect-wide-seed{seed}") == start.to_dict()["reflex"]
+        p = pr.load(f)
+        assert p.options == start.options
+        fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
+        new = score(p)
+        assert new == pytest.approx(fitness, abs=1e-6)
+        assert new > score(start)
+        in_table_i.append(local.low <= p.reflex["G_HFL"] <= local.high)
+    assert in_table_i == [True, False, True]
