@@ -11,7 +11,9 @@ reflex +0.06). RF's brake at 0.3 s/rad saturates RF early in swing, straightens 
 swing lasts 0.56 s instead of 0.42 s, the body falls faster onto the heel (centre of mass at
 -0.35 against -0.11 m/s at contact) and the landing peaks at 3.2 BW 36 ms after contact. In
 both, the heel carries 0.2-0.3 BW until the forefoot touches, and the stance's GRF peak comes
-when it does (36-61 ms after contact): a forefoot slap.
+when it does (36-61 ms after contact): a forefoot slap. On the rectified-HFL seed 3
+(young-hamrect-seed3), whose swing hip no longer depends on the knee, the brake's price stays:
+0.05 s/rad gives a person's 68-deg swing knee, and a 0.56-s swing and a 2.6-BW landing.
 
 Each case walks ``--walk`` seconds (default 20) recorded every step; strides after ``--skip``
 seconds (default 5) are measured per leg at each contact (foot contact on) and take-off
