@@ -1340,3 +1340,20 @@ def test_the_wider_bounds_seeds_continue_their_rectified_optima_and_each_scores_
         assert new > score(start)
         in_table_i.append(local.low <= p.reflex["G_HFL"] <= local.high)
     assert in_table_i == [True, False, True]
+
+
+def test_young_1_3_falls_with_spastic_plantarflexors_unless_hfl_length_gain_is_raised():
+    """experiments/spasticity.md: the shipped young-1.3 (G_HFL 0.31) falls within 2 s with
+    spastic-plantarflexors (documented 1.3 s, hip_too_low); the same set with only HFL's
+    length gain raised to 1.0, as in the rectified seed 3 that walks it, walks 20 s at about
+    1 m/s (documented 0.99), its healthy speed cut by a quarter like the other spastic walks."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.simulation import Simulation
+
+    young = pr.load("young-1.3")
+    res = Simulation(young, conditions=["spastic-plantarflexors"]).run(10.0)
+    assert res.fell and res.time_alive < 2.0 and res.fall_reason == "hip_too_low"
+    raised = young.with_values(G_HFL=1.0)
+    res, speed = _walk(raised, conditions=["spastic-plantarflexors"], duration=20.0,
+                       record_every=20)
+    assert not res.fell and 0.85 < speed < 1.1
