@@ -1316,10 +1316,9 @@ def test_the_wider_bounds_seeds_continue_their_rectified_optima_and_each_scores_
     from geyer_env.simulation import Simulation
 
     g = REPO / "experiments" / "human_gait"
-    wide = sp.load(g / "space-hamrect-wide.toml").ranges
-    local = sp.load("local").ranges["G_HFL"]
-    assert wide["G_HFL"].low < local.low and wide["k_d"].high > sp.load("local").ranges[
-        "k_d"].high
+    wide, local_ranges = sp.load(g / "space-hamrect-wide.toml").ranges, sp.load("local").ranges
+    local = local_ranges["G_HFL"]
+    assert wide["G_HFL"].low < local.low and wide["k_d"].high > local_ranges["k_d"].high
 
     def score(p) -> float:
         return Simulation(p, task=Task(1.3, 20.0, objective="gait")).run(20.0).episode_return
