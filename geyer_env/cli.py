@@ -103,6 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--sigma0", type=positive("--sigma0"), default=None, metavar="F",
                    help="CMA-ES' initial step size as a fraction of each parameter's range "
                         "(default: Optuna's 1/6)")
+    o.add_argument("--popsize", type=int, default=None, metavar="N",
+                   help="CMA-ES' population: trials per generation, in 2..10000 (default: "
+                        "Optuna's 4 + floor(3 ln n) for n parameters); a larger population "
+                        "searches more globally (IPOP-CMA-ES restarts double it)")
     o.add_argument("--converge-window", type=int, default=None, metavar="N",
                    help="stop before --trials once the best fitness rose by less than "
                         "--converge-tol over the last N complete trials (default: off)")
@@ -291,6 +295,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                             params=args.params, space=args.space, seed=args.seed,
                             export=args.export, heartbeat=args.heartbeat, quiet=args.quiet,
                             cutoffs=not args.no_cutoffs, sigma0=args.sigma0,
+                            popsize=args.popsize,
                             converge_window=args.converge_window,
                             converge_tol=args.converge_tol,
                             converge_settle=args.converge_settle,

@@ -1300,6 +1300,39 @@ def test_a_light_rf_brake_on_the_rectified_seed3_gives_a_persons_swing_knee_at_a
     assert case_label("experiments/human_gait/young-kvkv-seed3.toml") == "young-kvkv-seed3"
 
 
+def test_optimum_line_finds_seed_2_on_a_hill_of_its_own_and_seeds_1_and_3_on_one(tmp_path):
+    """experiments/optimum_line.py (20-s walks, the gait objective): the line's ends are the two
+    sets exactly (their trials' fitness, documented 98.874, 99.009 and 98.945); every interior
+    point walks; between seeds 2 and 3 every interior point scores at least 0.3 below both ends
+    (documented: a plateau 0.44 below seed 2), between seeds 1 and 3 none more than 0.05 below
+    seed 1 (documented 0.015). Bad input: one set, or sets of different models, is refused."""
+    import re
+
+    g = "experiments/human_gait/young-hamrect-wide-seed{}.toml"
+    r = run("optimum_line.py", "--pair", f"{g.format(2)},{g.format(3)}", "--pair",
+            f"{g.format(1)},{g.format(3)}", "--steps", "4", "--extend", "0",
+            "--out", str(tmp_path), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "optimum_line.json").read_text())
+    two_three, one_three = res["lines"]
+    for ln in (two_three, one_three):
+        assert [pt["t"] for pt in ln["points"]] == [0.0, 0.25, 0.5, 0.75, 1.0]
+        for end, key in ((ln["pair"][0], "score_a"), (ln["pair"][1], "score_b")):
+            header = (REPO / end).read_text()
+            fitness = float(re.search(r"fitness (\d+\.\d+)\n", header).group(1))
+            assert ln[key] == pytest.approx(fitness, abs=1e-6)
+        assert ln["interior_all_walk"]
+    assert two_three["interior_max_score"] < min(two_three["score_a"],
+                                                 two_three["score_b"]) - 0.3
+    assert one_three["interior_min_score"] > one_three["score_a"] - 0.05
+    assert (tmp_path / "optimum_line.png").stat().st_size > 10_000
+    one = run("optimum_line.py", "--pair", "young-1.3", "--out", str(tmp_path), cwd=tmp_path)
+    assert one.returncode != 0 and "expected two sets separated by a comma" in one.stderr
+    mixed = run("optimum_line.py", "--pair", "young-1.3,young-1.3-thesis", "--out",
+                str(tmp_path), cwd=tmp_path)
+    assert mixed.returncode != 0 and "different model options" in mixed.stderr
+
+
 def test_the_wider_bounds_seeds_continue_their_rectified_optima_and_each_scores_higher():
     """experiments/human_gait/young-hamrect-wide-seed{1,2,3}.toml (issue 17, "Wider bounds for
     the rectified law"): each study started from exactly its rectified seed's exported optimum,

@@ -259,6 +259,27 @@ def test_a_cmaes_study_stops_when_converged_and_says_so(tmp_path):
     assert bad.returncode == 2 and "cmaes only" in bad.stderr
 
 
+def test_cmaes_popsize_sets_the_trials_per_generation_and_is_stored_with_the_run(tmp_path):
+    """--popsize N: CMA-ES draws N trials per generation (Optuna records each trial's
+    generation), the run's record keeps N, and a value out of range or with another sampler is
+    refused naming the flag."""
+    r = cli("optimize", "--study", "p", "--sampler", "cmaes", "--trials", "9",
+            "--target-speed", "1.3", "--duration", "0.5", "--params", "young-1.3-thesis",
+            "--space", "local", "--sigma0", "0.05", "--popsize", "4", "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = optuna.load_study(study_name="p",
+                              storage=f"sqlite:///{tmp_path / 'runs/studies/p.db'}")
+    generations = [next(v for k, v in t.system_attrs.items() if k.endswith(":generation"))
+                   for t in study.trials[1:]]  # trial 0 is the starting set, not drawn
+    assert generations == [0, 0, 0, 0, 1, 1, 1, 1]
+    assert study.user_attrs["runs"][-1]["popsize"] == 4
+    for sampler, value, words in (("cmaes", "1", "--popsize 1 is outside 2..10000"),
+                                  ("tpe", "8", "--popsize applies to --sampler cmaes only")):
+        bad = cli("optimize", "--study", "q", "--sampler", sampler, "--trials", "2",
+                  "--target-speed", "1.3", "--popsize", value, "--quiet", cwd=tmp_path)
+        assert bad.returncode == 2 and words in bad.stderr, bad.stderr
+
+
 def test_young_1_3_walks_its_speed_off_the_knee_limit_the_thesis_set_hangs_on():
     """The shipped young-1.3 (the gait objective's optimum, issue 17) over 20 s: no fall,
     1.3 +- 0.05 m/s, a better gait-objective score than young-1.3-thesis, and a small fraction

@@ -233,7 +233,7 @@ def space_key(space: dict[str, FloatDistribution]) -> str:
 
 def make_sampler(name: str, *, seed: int, worker_seed: int, space: dict[str, FloatDistribution],
                  start: dict[str, float], x0: dict[str, float] | None = None,
-                 sigma0: float | None = None) -> BaseSampler:
+                 sigma0: float | None = None, popsize: int | None = None) -> BaseSampler:
     """The sampler ``name`` for one worker.
 
     ``seed`` is the study's seed; ``worker_seed`` differs between workers and between runs of
@@ -242,7 +242,8 @@ def make_sampler(name: str, *, seed: int, worker_seed: int, space: dict[str, Flo
     command passes the best trial so far). CMA-ES keeps its state per space: after a range
     changes it starts a new search distribution at ``x0`` (its state cannot be carried into
     other bounds or dimensions). ``sigma0``: CMA-ES' initial step size as a fraction of each
-    parameter's range (Optuna scales every range to [0, 1]; its default is 1/6).
+    parameter's range (Optuna scales every range to [0, 1]; its default is 1/6). ``popsize``:
+    CMA-ES' trials per generation (default 4 + floor(3 ln n) for n parameters).
     """
     check_available(name)
     if name == "tpe":
@@ -254,6 +255,7 @@ def make_sampler(name: str, *, seed: int, worker_seed: int, space: dict[str, Flo
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)  # x0: deprecated, kept until 6.0
             cma = optuna.samplers.CmaEsSampler(x0=centre, sigma0=sigma0, seed=worker_seed,
+                                               popsize=popsize,
                                                warn_independent_sampling=False)
         cma._attr_prefix = f"cma:{space_key(space)}:"  # one CMA-ES state per space
         return FixedSpaceSampler(cma, space)

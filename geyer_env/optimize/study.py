@@ -89,6 +89,7 @@ class Config:
     w_ankle_limit: float | None = None
     w_activation: float | None = None
     sigma0: float | None = None          # CMA-ES initial step, a fraction of each range
+    popsize: int | None = None           # CMA-ES trials per generation; None: Optuna's default
     converge_window: int | None = None   # stop rule (see converged): off when None
     converge_tol: float = 0.01
     converge_settle: float | None = None  # the rule's settle check; None: SETTLE_PER_TOL x tol
@@ -486,6 +487,7 @@ class WorkerSpec:
     task: dict[str, Any]
     x0: dict[str, float]
     sigma0: float | None = None
+    popsize: int | None = None
     converge: tuple[int, float, float | None] | None = None
     cutoffs: dict[str, Any] = dataclasses.field(default_factory=lambda: co.OFF.to_dict())
     conditions: list[dict[str, Any]] = dataclasses.field(default_factory=list)
@@ -532,7 +534,7 @@ def worker_main(spec: WorkerSpec, lock: Any) -> None:
         sampler = sm.make_sampler(spec.sampler, seed=spec.seed, worker_seed=spec.worker_seed,
                                   space=space.distributions(),
                                   start=space.start_values(start, conds), x0=spec.x0,
-                                  sigma0=spec.sigma0)
+                                  sigma0=spec.sigma0, popsize=spec.popsize)
         study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
         cut = co.Cutoffs(**spec.cutoffs)
         run_trials(study, lambda gate: make_objective(space, start, task, spec.sampler, gate,
@@ -575,6 +577,10 @@ def _converge(cfg: Config) -> tuple[int, float, float | None] | None:
 SIGMA0_RANGE = (1e-4, 0.5)
 
 
+#: CMA-ES' population (trials per generation) allowed
+POPSIZE_RANGE = (2, 10000)
+
+
 def check_sigma0(sigma0: float, flag: str = "--sigma0") -> None:
     """Raise ConfigError (naming ``flag`` and the range) unless ``sigma0`` is a finite number
     within SIGMA0_RANGE."""
@@ -597,6 +603,13 @@ def _check_config(cfg: Config) -> None:
         if cfg.sampler != "cmaes":
             raise ConfigError(f"--sigma0 applies to --sampler cmaes only, not {cfg.sampler}")
         check_sigma0(cfg.sigma0)
+    if cfg.popsize is not None:
+        if cfg.sampler != "cmaes":
+            raise ConfigError(f"--popsize applies to --sampler cmaes only, not {cfg.sampler}")
+        lo, hi = POPSIZE_RANGE
+        if not lo <= cfg.popsize <= hi:
+            raise ConfigError(f"--popsize {cfg.popsize} is outside {lo}..{hi} trials per "
+                              "generation")
     if cfg.converge_window is not None and not (1 <= cfg.converge_window <= 10**7):
         raise ConfigError(f"--converge-window must be in 1..10000000 trials, got "
                           f"{cfg.converge_window}")
@@ -734,6 +747,7 @@ def _record_run(study: optuna.Study, cfg: Config, space: spc.Space, n_before: in
     runs = list(a.get("runs", []))
     runs.append({"sampler": cfg.sampler, "seed": cfg.seed, "workers": cfg.workers,
                  "trials": cfg.trials, "space": space.source, "sigma0": cfg.sigma0,
+                 "popsize": cfg.popsize,
                  "started": _dt.datetime.now().isoformat(timespec="seconds"),
                  "versions": package_versions()})
     study.set_user_attr("runs", runs)
@@ -777,7 +791,7 @@ def _run_round(cfg: Config, url: str, study: optuna.Study, space: spc.Space,
                                                   "options": start.options},
                 start_name=start.name,
                 task=dataclasses.asdict(task),
-                sigma0=cfg.sigma0, converge=_converge(cfg),
+                sigma0=cfg.sigma0, popsize=cfg.popsize, converge=_converge(cfg),
                 cutoffs=_cutoffs(cfg).to_dict(), conditions=conditions.records(),
                 condition_seed=int(study.user_attrs.get("condition_seed", cfg.seed)))
     c = counts(study)
