@@ -17,10 +17,11 @@ gaits here; nothing of them enters an objective.
         [--out experiments] [--name human_gait]
 
 Writes ``NAME.json`` (default ``human_gait``; per set: the measures, the targets met, the walk's
-gait-objective fitness; per study: the convergence curve, trials, wall time, best trial's terms;
-with ``--seeds``, the repeatability of the seeds' optima: speeds, cadence spread, pairwise hip
-and knee curve RMSE against the issue's target; the settings and package versions),
-``NAME_curves.png`` (hip, knee, ankle, vertical GRF against
+gait-objective fitness, each curve's mean error (model minus adults), the RMSE about it and both
+per gait phase (Perry's, geyer_env.analysis.reference.PHASES); per study: the convergence
+curve, trials, wall time, best trial's terms; with ``--seeds``, the repeatability of the seeds'
+optima: speeds, cadence spread, pairwise hip and knee curve RMSE against the issue's target;
+the settings and package versions), ``NAME_curves.png`` (hip, knee, ankle, vertical GRF against
 the human band) and, with studies, ``NAME_convergence.png`` (best fitness against trials).
 """
 
@@ -129,6 +130,9 @@ def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dic
     for var in CURVES + MOMENTS:
         out[f"{var}_r"] = scores[var]["r"]
         out[f"{var}_rmse"] = scores[var]["rms"]
+        out[f"{var}_mean_error"] = scores[var]["mean_error"]
+        out[f"{var}_rmse_about_mean_error"] = scores[var]["rms_about_mean_error"]
+        out[f"{var}_phases"] = scores[var]["phases"]
     out["targets_met"] = {name: met(out[name], lo, hi) for name, lo, hi in TARGETS}
     out["n_targets_met"] = sum(out["targets_met"].values())
     out["curves"] = {var: a.curves.mean(var, "both").round(4).tolist() for var in CURVES}

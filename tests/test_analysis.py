@@ -316,6 +316,27 @@ def test_score_curve_by_value():
     assert rf.score_curve(np.arange(101.0), np.arange(101.0) * 2 + 3, sd)["r"] == pytest.approx(1)
 
 
+def test_score_curve_splits_the_error_into_an_offset_and_gait_phases():
+    """A curve 5 above the reference everywhere and 10 more in mid swing only (75-86 %):
+    the mean error, the RMS about it and each of Perry's phases read what was put in."""
+    ref, sd = np.sin(np.linspace(0, 2 * np.pi, 101)) * 20, np.ones(101)
+    model = ref + 5.0
+    model[75:87] += 10.0
+    s = rf.score_curve(model, ref, sd)
+    bump = 12 / 101
+    assert s["mean_error"] == pytest.approx(5 + 10 * bump)
+    assert s["rms_about_mean_error"] == pytest.approx(10 * np.sqrt(bump * (1 - bump)))
+    assert s["rms"] ** 2 == pytest.approx(s["mean_error"] ** 2 + s["rms_about_mean_error"] ** 2)
+    ph = s["phases"]
+    assert [n for n, _, _ in rf.PHASES] == list(ph)
+    assert ph["mid_swing"] == {"rms": pytest.approx(15.0), "mean_error": pytest.approx(15.0)}
+    for name in ("loading_response", "mid_stance", "terminal_stance", "pre_swing",
+                 "initial_swing", "terminal_swing"):
+        assert ph[name]["rms"] == pytest.approx(5.0) and ph[name]["mean_error"] == pytest.approx(5)
+    covered = sorted(i for _, a, b in rf.PHASES for i in range(a, b))
+    assert covered == list(range(101))  # every point in exactly one phase
+
+
 def test_figures_and_report_are_written(walk: Path, analysed: dict):
     names = ["angles", "moments", "powers", "grf", "trunk", "stimulation", "muscle_forces"]
     html = (walk / "report.html").read_text()

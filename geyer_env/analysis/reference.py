@@ -8,8 +8,9 @@ on/off windows, ``aging/boyer2017_trends.csv`` and ``aging/thelen2003_aging.csv`
 layout instead.
 
 Scores of a model curve against a reference curve (``score_curves``), over the 101 points:
-RMS error, Pearson correlation and the % of points inside mean +- 1 SD. Trunk lean is scored
-after removing both means (the reference README: "use its changes only").
+RMS error, Pearson correlation and the % of points inside mean +- 1 SD, the mean error and the
+RMS about it, and both per gait phase (Perry's phases, ``PHASES``). Trunk lean is scored after
+removing both means (the reference README: "use its changes only").
 
 Stimulation on/off (``stim_timing``): a muscle is "on" where its mean stimulation exceeds
 ``max(STIM_ON_ABS, STIM_ON_REL x its peak)``; the windows are compared with the EMG table point
@@ -198,9 +199,28 @@ def root_of(ref: Reference | None) -> Path | None:
 
 # ---- curve scores ------------------------------------------------------------------------------
 
+#: Perry & Burnfield (2010)'s gait phases at their normal timing, % of the cycle from foot
+#: strike: (name, first point, end point); each phase holds the points first <= % < end, the
+#: last also 100 %. A gait lab reads where on the cycle a curve's error lies by them.
+PHASES = (("loading_response", 0, 12), ("mid_stance", 12, 31), ("terminal_stance", 31, 50),
+          ("pre_swing", 50, 62), ("initial_swing", 62, 75), ("mid_swing", 75, 87),
+          ("terminal_swing", 87, 101))
+
+
+def phase_errors(model: np.ndarray, mean: np.ndarray) -> dict[str, dict[str, float]]:
+    """RMS and mean error (model minus reference, the curve's unit) of one 101-point curve in
+    each of Perry's phases (:data:`PHASES`)."""
+    err = np.asarray(model, dtype=float) - np.asarray(mean, dtype=float)
+    return {name: {"rms": float(np.sqrt(np.mean(err[a:b] ** 2))),
+                   "mean_error": float(err[a:b].mean())} for name, a, b in PHASES}
+
+
 def score_curve(model: np.ndarray, mean: np.ndarray, sd: np.ndarray,
                 remove_offset: bool = False) -> dict:
-    """RMS error, correlation and % of points within +-1 SD of one 101-point curve."""
+    """RMS error, correlation and % of points within +-1 SD of one 101-point curve; its mean
+    error (model minus reference) and the RMS left once that offset is removed
+    (``rms_about_mean_error``: rms**2 = mean_error**2 + rms_about_mean_error**2), and both
+    per gait phase (:func:`phase_errors`)."""
     m = np.asarray(model, dtype=float)
     ref = np.asarray(mean, dtype=float)
     if remove_offset:
@@ -213,7 +233,8 @@ def score_curve(model: np.ndarray, mean: np.ndarray, sd: np.ndarray,
         r = None
     return {"rms": float(np.sqrt(np.mean(err ** 2))), "r": r,
             "pct_within_1sd": float(100.0 * np.mean(np.abs(err) <= np.asarray(sd))),
-            "mean_error": float(err.mean()), "offset_removed": bool(remove_offset)}
+            "mean_error": float(err.mean()), "offset_removed": bool(remove_offset),
+            "rms_about_mean_error": float(np.std(err)), "phases": phase_errors(m, ref)}
 
 
 def score_curves(curves, ref: Reference, side: str = "both") -> dict[str, dict]:
