@@ -972,6 +972,13 @@ def test_human_gait_measures_the_artefacts_and_reads_a_study(tmp_path: Path) -> 
         terms["alive"] - sum(v for k, v in terms.items() if k != "alive"), abs=1e-6)
     assert not young["fell"] and young["time_alive_s"] == pytest.approx(12.0)
     assert terms["limit_knee"] > 0.5  # it hangs on its knee limit, and the objective says so
+    # each curve's error split into its offset and the rest, and per gait phase: the thesis'
+    # set hangs on its knee limit in mid stance, so its knee there is below the adults'
+    for var in ("hip_flexion_deg", "knee_flexion_deg", "ankle_dorsiflexion_deg"):
+        assert young[f"{var}_rmse"] ** 2 == pytest.approx(
+            young[f"{var}_mean_error"] ** 2 + young[f"{var}_rmse_about_mean_error"] ** 2)
+        assert set(young[f"{var}_phases"]) >= {"mid_stance", "terminal_swing"}
+    assert young["knee_flexion_deg_phases"]["mid_stance"]["mean_error"] < -5.0
     study = out["studies"][0]
     assert study["objective"] == "gait" and study["complete"] == 3
     assert study["best_so_far"][-1][1] == study["best"]
