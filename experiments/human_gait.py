@@ -11,10 +11,14 @@ reference), their C4 (self-selected) and C5 (fast) conditions' mean curves and S
 interpolated linearly in speed to 1.3 m/s, as the issue's table does. Human data judge the
 gaits here; nothing of them enters an objective.
 
-    python experiments/human_gait.py [--sets young-1.3-thesis default FILE.toml ...]
+    python experiments/human_gait.py [--sets young-1.3-thesis default FILE.toml
+                                             young-1.3:G_BFSH_knee_v=0.018 ...]
         [--seeds SEED1.toml SEED2.toml SEED3.toml] [--studies young-pad-seed1 ...]
         [--storage-dir runs/studies] [--walk 60]
         [--out experiments] [--name human_gait]
+
+A set is a shipped name or a TOML file, optionally with reflex parameters or options changed
+(``young-1.3:G_BFSH_knee_v=0.018,G_RF_knee_v=0``; checked like a parameter file's values).
 
 Writes ``NAME.json`` (default ``human_gait``; per set: the measures, the targets met, the walk's
 gait-objective fitness, each curve's mean error (model minus adults), the RMSE about it and both
@@ -43,6 +47,7 @@ from geyer_env.analysis.cycles import result_run  # noqa: E402
 from geyer_env.analysis.report import Analysis  # noqa: E402
 from geyer_env.conditions import resolve as resolve_conditions  # noqa: E402
 from geyer_env.controllers import params as pr  # noqa: E402
+from geyer_env.errors import ConfigError  # noqa: E402
 from geyer_env.fitness import Task  # noqa: E402
 from geyer_env.simulation import Simulation  # noqa: E402
 from geyer_env.summary import package_versions, summarize  # noqa: E402
@@ -88,11 +93,25 @@ def reference_at(speed: float = SPEED) -> rf.Reference:
     return ref
 
 
+def load_case(case: str) -> tuple[pr.ReflexParams, str]:
+    """``NAME_OR_FILE[:KEY=VALUE,...]``: a set, with reflex parameters or options changed
+    (checked like a parameter file's values), and its label (the set's name, then the
+    changes as written)."""
+    name, _, sets = case.partition(":")
+    if not name:
+        raise ConfigError(f"--sets {case!r}: expected NAME_OR_FILE[:KEY=VALUE,...]")
+    p = pr.load(name)
+    if sets:
+        p = p.with_values(**dict(pr.parse_assignment(t) for t in sets.split(",")))
+    return p, p.name + (f" ({sets})" if sets else "")
+
+
 def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dict:
-    """Walk ``params`` for ``walk`` s and measure it against the issue's targets; the walk is
-    also scored with the predictive ``gait`` objective at 1.3 m/s over its whole length (the
-    optimiser's own yardstick, over a longer horizon than its trials: ``gait_fitness``)."""
-    p = pr.load(params)
+    """Walk ``params`` (a set, optionally with changes: :func:`load_case`) for ``walk`` s and
+    measure it against the issue's targets; the walk is also scored with the predictive
+    ``gait`` objective at 1.3 m/s over its whole length (the optimiser's own yardstick, over a
+    longer horizon than its trials: ``gait_fitness``)."""
+    p, label = load_case(params)
     sim = Simulation(p, conditions=resolve_conditions(conditions),
                      task=Task(target_speed=SPEED, duration=walk, objective="gait"))
     res = sim.run(walk, record=True, record_every=10)
@@ -107,7 +126,7 @@ def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dic
     grf = a.curves.mean("grf_vertical_BW", "both")
     stance = pct <= toe
     out = {
-        "params": params, "name": p.name, "fell": bool(res.fell),
+        "params": params, "name": label, "fell": bool(res.fell),
         "time_alive_s": float(res.time_alive), "fall_reason": res.fall_reason,
         "gait_fitness": float(res.episode_return), "gait_terms": res.terms,
         "muscle_set": p.options.get("muscle_set", "gh2010"),
@@ -261,8 +280,11 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     ref = reference_at(SPEED)
-    rows = [measure(s, a.walk, ref) for s in a.sets]
-    seed_rows = [measure(s, a.walk, ref) for s in a.seeds]
+    try:
+        rows = [measure(s, a.walk, ref) for s in a.sets]
+        seed_rows = [measure(s, a.walk, ref) for s in a.seeds]
+    except ConfigError as e:
+        raise SystemExit(str(e)) from None
     repeat = repeatability(seed_rows) if len(seed_rows) >= 2 else None
     rows += seed_rows
     studies = [convergence(s, Path(a.storage_dir)) for s in a.studies]
