@@ -986,6 +986,29 @@ def test_human_gait_measures_the_artefacts_and_reads_a_study(tmp_path: Path) -> 
     assert _png_has_ink(tmp_path / "out" / "human_gait_convergence.png")
 
 
+def test_human_gait_sets_take_changes_checked_like_a_parameter_file() -> None:
+    """--sets NAME:KEY=VALUE,...: the set with those values changed, labelled with them; an
+    unknown parameter or a value out of its range is refused naming it."""
+    sys.path.insert(0, str(REPO / "experiments"))
+    import human_gait as hg
+
+    from geyer_env.controllers import params as pr
+    from geyer_env.errors import ConfigError
+
+    p, label = hg.load_case("young-1.3:G_BFSH_knee_v=0.018,G_RF_knee_v=0")
+    base = pr.load("young-1.3").to_dict()["reflex"]
+    got = p.to_dict()["reflex"]
+    assert got["G_BFSH_knee_v"] == 0.018 and got["G_RF_knee_v"] == 0.0
+    assert {k: v for k, v in got.items() if k not in ("G_BFSH_knee_v", "G_RF_knee_v")} == {
+        k: v for k, v in base.items() if k not in ("G_BFSH_knee_v", "G_RF_knee_v")}
+    assert label == "young-1.3 (G_BFSH_knee_v=0.018,G_RF_knee_v=0)"
+    assert hg.load_case("young-1.3") == (pr.load("young-1.3"), "young-1.3")
+    with pytest.raises(ConfigError, match="G_NOPE"):
+        hg.load_case("young-1.3:G_NOPE=1")
+    with pytest.raises(ConfigError, match="G_SOL"):
+        hg.load_case("young-1.3:G_SOL=-5")
+
+
 def test_human_gait_repeatability_is_the_seeds_pairwise_curve_rmse_and_cadence_spread() -> None:
     """The repeatability check measures what the issue's target says: every seed at 1.3 +- 0.05
     m/s, cadences within 6 steps/min, hip and knee mean curves within 5 deg RMSE pairwise."""
