@@ -261,8 +261,8 @@ def test_a_cmaes_study_stops_when_converged_and_says_so(tmp_path):
 
 def test_cmaes_popsize_sets_the_trials_per_generation_and_is_stored_with_the_run(tmp_path):
     """--popsize N: CMA-ES draws N trials per generation (Optuna records each trial's
-    generation), the run's record keeps N, and a value out of range or with another sampler is
-    refused naming the flag."""
+    generation), the run's record keeps N, a resume keeps it, and a value out of range, with
+    another sampler or other than the study's is refused naming the flag."""
     r = cli("optimize", "--study", "p", "--sampler", "cmaes", "--trials", "9",
             "--target-speed", "1.3", "--duration", "0.5", "--params", "young-1.3-thesis",
             "--space", "local", "--sigma0", "0.05", "--popsize", "4", "--quiet", cwd=tmp_path)
@@ -273,6 +273,23 @@ def test_cmaes_popsize_sets_the_trials_per_generation_and_is_stored_with_the_run
                    for t in study.trials[1:]]  # trial 0 is the starting set, not drawn
     assert generations == [0, 0, 0, 0, 1, 1, 1, 1]
     assert study.user_attrs["runs"][-1]["popsize"] == 4
+    # a resume keeps the population of the stored CMA-ES state: without --popsize it runs on
+    # with 4 and records 4; a different --popsize is refused, not silently ignored
+    args = ["optimize", "--study", "p", "--sampler", "cmaes", "--target-speed", "1.3",
+            "--duration", "0.5", "--params", "young-1.3-thesis", "--space", "local",
+            "--sigma0", "0.05", "--quiet"]
+    r = cli(*args, "--trials", "13", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = optuna.load_study(study_name="p",
+                              storage=f"sqlite:///{tmp_path / 'runs/studies/p.db'}")
+    generations = [next(v for k, v in t.system_attrs.items() if k.endswith(":generation"))
+                   for t in study.trials[1:]]
+    assert generations == [0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2]
+    assert study.user_attrs["runs"][-1]["popsize"] == 4
+    r = cli(*args, "--trials", "20", "--popsize", "8", cwd=tmp_path)
+    assert r.returncode == 2 and "--popsize 8: study 'p' already runs CMA-ES with 4" in r.stderr
+    url = f"sqlite:///{tmp_path / 'runs/studies/p.db'}"
+    assert len(optuna.load_study(study_name="p", storage=url).trials) == 13  # nothing ran
     for sampler, value, words in (("cmaes", "1", "--popsize 1 is outside 2..10000"),
                                   ("tpe", "8", "--popsize applies to --sampler cmaes only")):
         bad = cli("optimize", "--study", "q", "--sampler", sampler, "--trials", "2",

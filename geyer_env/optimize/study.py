@@ -590,6 +590,31 @@ def check_sigma0(sigma0: float, flag: str = "--sigma0") -> None:
                           "parameter's range)")
 
 
+def _cma_popsize(study: optuna.Study, cfg: Config, space: spc.Space) -> int | None:
+    """The population CMA-ES runs with in this study and space (None: Optuna's default).
+
+    Optuna stores CMA-ES' state with the trials and keeps its population on a resume whatever
+    the sampler is given, so the population is fixed once a generation of this space has been
+    drawn: a resume takes it from the study (user attribute ``cma_popsize``, per space), and a
+    different ``--popsize`` is refused rather than silently ignored. A study whose state
+    predates the attribute runs Optuna's default."""
+    if cfg.sampler != "cmaes":
+        return cfg.popsize
+    key = sm.space_key(space.distributions())
+    stored = dict(study.user_attrs.get("cma_popsize", {}))
+    gen = f"cma:{key}:generation"
+    if not any(gen in t.system_attrs for t in study.get_trials(deepcopy=False)):
+        study.set_user_attr("cma_popsize", {**stored, key: cfg.popsize})
+        return cfg.popsize
+    was = stored.get(key)
+    if cfg.popsize is not None and cfg.popsize != was:
+        runs = f"{was} trials per generation" if was else "Optuna's default population"
+        raise ConfigError(f"--popsize {cfg.popsize}: study '{cfg.study}' already runs CMA-ES "
+                          f"with {runs} in this space, which its stored state keeps; resume "
+                          "without --popsize, or start a new study from its best (--params)")
+    return was
+
+
 def _check_config(cfg: Config) -> None:
     check_study_name(cfg.study)
     sm.check_available(cfg.sampler)
@@ -886,6 +911,7 @@ def optimize(cfg: Config) -> dict[str, Any]:
         space.check_start(start, conditions)
         study = _create(cfg.study, storage, cfg, start, task, space, conditions)
     n_before = len(study.get_trials(deepcopy=False))
+    cfg = dataclasses.replace(cfg, popsize=_cma_popsize(study, cfg, space))
     _record_run(study, cfg, space, n_before)
     if not study.user_attrs.get("start_enqueued"):
         study.enqueue_trial(space.start_values(start, conditions),
