@@ -1404,6 +1404,40 @@ def test_the_wider_bounds_seeds_continue_their_rectified_optima_and_each_scores_
     assert in_table_i == [True, False, True]
 
 
+def test_half_bfsh_brake_retuned_scores_higher_with_a_deeper_swing_knee():
+    """experiments/human_gait/young-bfsh-half-seed3.toml (issue 17, human_gait.md, "What
+    stands in the way", a labelled fit to the answer): started from exactly start-bfsh-half.toml
+    (young-1.3 with BFSH's brake at 0.018 s/rad), the brake held, stopped by the rule; it
+    re-walks its trial's 20-s fitness, beats young-1.3 on it (documented 99.060 against
+    99.009), has switched RF's brake off and swings the knee deeper (documented 86 against
+    76 deg) with a knee curve further from the adults' (RMSE 17.5 against 11.7 deg)."""
+    import re
+
+    sys.path.insert(0, str(REPO / "experiments"))
+    import human_gait as hg
+
+    from geyer_env.controllers import params as pr
+
+    g = REPO / "experiments" / "human_gait"
+    f = g / "young-bfsh-half-seed3.toml"
+    text = f.read_text()
+    assert "A FIT TO THE ANSWER" in text and "study 'young-bfsh-half-seed3'" in text
+    assert "stopped by the rule" in text and "objective gait" in text
+    start = pr.load(g / "start-bfsh-half.toml")
+    assert _archived_start("young-bfsh-half-seed3") == start.to_dict()["reflex"]
+    assert start.to_dict()["reflex"] == pr.load("young-1.3").with_values(
+        G_BFSH_knee_v=0.018).to_dict()["reflex"]
+    p = pr.load(f).to_dict()["reflex"]
+    assert p["G_BFSH_knee_v"] == 0.018 and p["G_RF_knee_v"] < 0.005
+    ref = hg.reference_at()
+    held, young = hg.measure(str(f), 20.0, ref), hg.measure("young-1.3", 20.0, ref)
+    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
+    assert held["gait_fitness"] == pytest.approx(fitness, abs=1e-6)
+    assert held["gait_fitness"] > young["gait_fitness"]
+    assert held["swing_knee_peak_deg"] > young["swing_knee_peak_deg"] + 5.0
+    assert held["knee_flexion_deg_rmse"] > young["knee_flexion_deg_rmse"] + 3.0
+
+
 def test_young_1_3_falls_with_spastic_plantarflexors_unless_hfl_length_gain_is_raised():
     """experiments/spasticity.md: the shipped young-1.3 (G_HFL 0.31) falls within 2 s with
     spastic-plantarflexors (documented 1.3 s, hip_too_low); the same set with only HFL's
