@@ -1330,6 +1330,45 @@ def test_a_light_rf_brake_on_the_rectified_seed3_gives_a_persons_swing_knee_at_a
     assert case_label("experiments/human_gait/young-kvkv-seed3.toml") == "young-kvkv-seed3"
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_ipop_restarts_continue_the_wide_optima_with_a_doubled_population(seed):
+    """experiments/human_gait/young-hamrect-ipop-seed{1,2,3}.toml (issue 17, human_gait.md,
+    "IPOP restarts"): each study started from exactly its wider-bounds seed's exported
+    optimum, same space, objective, step and seed, with CMA-ES' population doubled to 26
+    (recorded with the run); each exported set re-walks its trial's 20-s fitness and beats its
+    start on it (documented 98.998 / 99.031 / 99.013 against 98.945 / 98.874 / 99.009), and
+    each ends with HFL's length gain below 0.6 (Table I 0.35; documented 0.21 / 0.54 / 0.35;
+    seed 2 from 1.27: it left its hill)."""
+    import re
+
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+
+    g = REPO / "experiments" / "human_gait"
+    f = g / f"young-hamrect-ipop-seed{seed}.toml"
+    text = f.read_text()
+    start = pr.load(g / f"young-hamrect-wide-seed{seed}.toml")
+    assert f"study 'young-hamrect-ipop-seed{seed}'" in text and f"seed {seed}\n" in text
+    assert "--popsize 26" in text and "objective gait" in text
+    assert _archived_start(f"young-hamrect-ipop-seed{seed}") == start.to_dict()["reflex"]
+    with (REPO / "experiments" / "studies" / f"young-hamrect-ipop-seed{seed}.jsonl").open() as fh:
+        run = json.loads(fh.readline())["user_attrs"]["runs"][0]
+    assert run["popsize"] == 26 and run["sigma0"] == 0.05 and run["seed"] == seed
+    assert run["space"].endswith("space-hamrect-wide.toml")
+    p = pr.load(f)
+    assert p.options == start.options
+
+    def score(q) -> float:
+        return Simulation(q, task=Task(1.3, 20.0, objective="gait")).run(20.0).episode_return
+
+    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
+    new = score(p)
+    assert new == pytest.approx(fitness, abs=1e-6)
+    assert new > score(start)
+    assert p.reflex["G_HFL"] < 0.6
+
+
 def test_optimum_line_finds_seed_2_on_a_hill_of_its_own_and_seeds_1_and_3_on_one(tmp_path):
     """experiments/optimum_line.py (20-s walks, the gait objective): the line's ends are the two
     sets exactly (their trials' fitness, documented 98.874, 99.009 and 98.945); every interior
