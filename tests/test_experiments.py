@@ -1163,6 +1163,21 @@ def _archived_start(study: str) -> dict:
         return stored_start(json.loads(f.readline())["user_attrs"]).to_dict()["reflex"]
 
 
+def _continued(study: str, start_file: Path):
+    """The exported set of a gait-objective continuation study (experiments/human_gait/
+    STUDY.toml), checked to have started from exactly ``start_file``, with its model options:
+    (the set, its file's text, the start)."""
+    from geyer_env.controllers import params as pr
+
+    text = (REPO / "experiments" / "human_gait" / f"{study}.toml").read_text()
+    start = pr.load(start_file)
+    assert f"study '{study}'" in text and "objective gait" in text
+    assert _archived_start(study) == start.to_dict()["reflex"]
+    p = pr.load(REPO / "experiments" / "human_gait" / f"{study}.toml")
+    assert p.options == start.options
+    return p, text, start
+
+
 @pytest.mark.parametrize("aged, study, seed, young", [
     ("experiments/params/aged-self-selected.toml", "aged-self-selected-v2", 1,
      "experiments/params/young-self-selected.toml"),
@@ -1341,23 +1356,17 @@ def test_the_ipop_restarts_continue_the_wide_optima_with_a_doubled_population(se
     seed 2 from 1.27: it left its hill)."""
     import re
 
-    from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
     from geyer_env.simulation import Simulation
 
-    g = REPO / "experiments" / "human_gait"
-    f = g / f"young-hamrect-ipop-seed{seed}.toml"
-    text = f.read_text()
-    start = pr.load(g / f"young-hamrect-wide-seed{seed}.toml")
-    assert f"study 'young-hamrect-ipop-seed{seed}'" in text and f"seed {seed}\n" in text
-    assert "--popsize 26" in text and "objective gait" in text
-    assert _archived_start(f"young-hamrect-ipop-seed{seed}") == start.to_dict()["reflex"]
-    with (REPO / "experiments" / "studies" / f"young-hamrect-ipop-seed{seed}.jsonl").open() as fh:
+    study = f"young-hamrect-ipop-seed{seed}"
+    p, text, start = _continued(
+        study, REPO / "experiments" / "human_gait" / f"young-hamrect-wide-seed{seed}.toml")
+    assert f"seed {seed}\n" in text and "--popsize 26" in text
+    with (REPO / "experiments" / "studies" / f"{study}.jsonl").open() as fh:
         run = json.loads(fh.readline())["user_attrs"]["runs"][0]
     assert run["popsize"] == 26 and run["sigma0"] == 0.05 and run["seed"] == seed
     assert run["space"].endswith("space-hamrect-wide.toml")
-    p = pr.load(f)
-    assert p.options == start.options
 
     def score(q) -> float:
         return Simulation(q, task=Task(1.3, 20.0, objective="gait")).run(20.0).episode_return
@@ -1412,7 +1421,6 @@ def test_the_wider_bounds_seeds_continue_their_rectified_optima_and_each_scores_
     (1.27)."""
     import re
 
-    from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
     from geyer_env.optimize import space as sp
     from geyer_env.simulation import Simulation
@@ -1427,14 +1435,9 @@ def test_the_wider_bounds_seeds_continue_their_rectified_optima_and_each_scores_
 
     in_table_i = []
     for seed in (1, 2, 3):
-        f = g / f"young-hamrect-wide-seed{seed}.toml"
-        text = f.read_text()
-        start = pr.load(g / f"young-hamrect-seed{seed}.toml")
-        assert f"study 'young-hamrect-wide-seed{seed}'" in text and f"seed {seed}\n" in text
-        assert "stopped by the rule" in text and "objective gait" in text
-        assert _archived_start(f"young-hamrect-wide-seed{seed}") == start.to_dict()["reflex"]
-        p = pr.load(f)
-        assert p.options == start.options
+        p, text, start = _continued(f"young-hamrect-wide-seed{seed}",
+                                    g / f"young-hamrect-seed{seed}.toml")
+        assert f"seed {seed}\n" in text and "stopped by the rule" in text
         fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
         new = score(p)
         assert new == pytest.approx(fitness, abs=1e-6)
