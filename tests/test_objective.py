@@ -290,6 +290,14 @@ def test_cmaes_popsize_sets_the_trials_per_generation_and_is_stored_with_the_run
     assert r.returncode == 2 and "--popsize 8: study 'p' already runs CMA-ES with 4" in r.stderr
     url = f"sqlite:///{tmp_path / 'runs/studies/p.db'}"
     assert len(optuna.load_study(study_name="p", storage=url).trials) == 13  # nothing ran
+    # a study whose state predates the stored population: its run record holds it
+    optuna.load_study(study_name="p", storage=url).set_user_attr("cma_popsize", {})
+    r = cli(*args, "--trials", "17", "--popsize", "4", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    study = optuna.load_study(study_name="p", storage=url)
+    assert [next(v for k, v in t.system_attrs.items() if k.endswith(":generation"))
+            for t in study.trials[13:]] == [3, 3, 3, 3]
+    assert study.user_attrs["runs"][-1]["popsize"] == 4
     for sampler, value, words in (("cmaes", "1", "--popsize 1 is outside 2..10000"),
                                   ("tpe", "8", "--popsize applies to --sampler cmaes only")):
         bad = cli("optimize", "--study", "q", "--sampler", sampler, "--trials", "2",

@@ -596,8 +596,10 @@ def _cma_popsize(study: optuna.Study, cfg: Config, space: spc.Space) -> int | No
     Optuna stores CMA-ES' state with the trials and keeps its population on a resume whatever
     the sampler is given, so the population is fixed once a generation of this space has been
     drawn: a resume takes it from the study (user attribute ``cma_popsize``, per space), and a
-    different ``--popsize`` is refused rather than silently ignored. A study whose state
-    predates the attribute runs Optuna's default."""
+    different ``--popsize`` is refused rather than silently ignored. For a state that predates
+    the attribute, the population is the latest CMA-ES run's in the same space source, as its
+    run record holds it (``popsize``; a run recorded before the flag existed ran Optuna's
+    default)."""
     if cfg.sampler != "cmaes":
         return cfg.popsize
     key = sm.space_key(space.distributions())
@@ -606,7 +608,12 @@ def _cma_popsize(study: optuna.Study, cfg: Config, space: spc.Space) -> int | No
     if not any(gen in t.system_attrs for t in study.get_trials(deepcopy=False)):
         study.set_user_attr("cma_popsize", {**stored, key: cfg.popsize})
         return cfg.popsize
-    was = stored.get(key)
+    if key in stored:
+        was = stored[key]
+    else:
+        runs = [r for r in study.user_attrs.get("runs", [])
+                if r.get("sampler") == "cmaes" and r.get("space") == space.source]
+        was = runs[-1].get("popsize") if runs else None
     if cfg.popsize is not None and cfg.popsize != was:
         runs = f"{was} trials per generation" if was else "Optuna's default population"
         raise ConfigError(f"--popsize {cfg.popsize}: study '{cfg.study}' already runs CMA-ES "
