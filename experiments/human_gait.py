@@ -42,6 +42,8 @@ REPO = Path(__file__).resolve().parent.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+import runner  # noqa: E402  (experiments/: the scripts' shared helpers)
+
 from geyer_env.analysis import reference as rf  # noqa: E402
 from geyer_env.analysis.cycles import result_run  # noqa: E402
 from geyer_env.analysis.report import Analysis  # noqa: E402
@@ -94,16 +96,9 @@ def reference_at(speed: float = SPEED) -> rf.Reference:
 
 
 def load_case(case: str) -> tuple[pr.ReflexParams, str]:
-    """``NAME_OR_FILE[:KEY=VALUE,...]``: a set, with reflex parameters or options changed
-    (checked like a parameter file's values), and its label (the set's name, then the
-    changes as written)."""
-    name, _, sets = case.partition(":")
-    if not name:
-        raise ConfigError(f"--sets {case!r}: expected NAME_OR_FILE[:KEY=VALUE,...]")
-    p = pr.load(name)
-    if sets:
-        p = p.with_values(**dict(pr.parse_assignment(t) for t in sets.split(",")))
-    return p, p.name + (f" ({sets})" if sets else "")
+    """A ``--sets`` entry, ``NAME_OR_FILE[:KEY=VALUE,...]``, as (set, label):
+    runner.load_case."""
+    return runner.load_case(case, "--sets")
 
 
 def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dict:

@@ -39,6 +39,8 @@ REPO = Path(__file__).resolve().parent.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from runner import load_case, set_label  # noqa: E402  (experiments/: shared helpers)
+
 from geyer_env.controllers import params as pr  # noqa: E402
 from geyer_env.errors import ConfigError  # noqa: E402
 from geyer_env.fitness import Task  # noqa: E402
@@ -48,12 +50,6 @@ from geyer_env.summary import package_versions  # noqa: E402
 WIDE = "experiments/human_gait/young-hamrect-wide-seed{}.toml"
 #: the default pairs: the wider space's three seeds, each pair once
 DEFAULT_PAIRS = tuple(f"{WIDE.format(a)},{WIDE.format(b)}" for a, b in ((2, 3), (1, 3), (1, 2)))
-
-
-def load(name: str) -> pr.ReflexParams:
-    """A shipped name, or a file relative to the working directory or to the repository."""
-    rel = REPO / name
-    return pr.load(rel if not Path(name).exists() and rel.is_file() else name)
 
 
 def line_point(a: pr.ReflexParams, b: pr.ReflexParams, t: float) -> pr.ReflexParams:
@@ -70,7 +66,7 @@ def walk_line(pair: str, steps: int, extend: float, duration: float,
     names = pair.split(",")
     if len(names) != 2:
         raise ConfigError(f"--pair {pair!r}: expected two sets separated by a comma, A,B")
-    a, b = (load(n) for n in names)
+    a, b = (load_case(n, "--pair")[0] for n in names)
     if a.options != b.options:
         raise ConfigError(f"--pair {pair}: the two sets have different model options "
                           f"({a.options} against {b.options}); a line between them means "
@@ -101,10 +97,6 @@ def walk_line(pair: str, steps: int, extend: float, duration: float,
             "interior_max_score": max((r["score"] for r in inner), default=None)}
 
 
-def label(name: str) -> str:
-    return Path(name).stem if name.endswith(".toml") else name
-
-
 def figure(path: Path, lines: list[dict]) -> None:
     import matplotlib
 
@@ -117,8 +109,8 @@ def figure(path: Path, lines: list[dict]) -> None:
     for i, ln in enumerate(lines):
         walked = [r for r in ln["points"] if r.get("valid") and not r["fell"]]
         line, = ax.plot([r["t"] for r in walked], [r["score"] for r in walked], marker="o",
-                        ms=3, label=f"{label(ln['pair'][0])} (t=0) to "
-                                    f"{label(ln['pair'][1])} (t=1)")
+                        ms=3, label=f"{set_label(ln['pair'][0])} (t=0) to "
+                                    f"{set_label(ln['pair'][1])} (t=1)")
         fell = [r["t"] for r in ln["points"] if r.get("valid") and r["fell"]]
         ax.plot(fell, [low + 0.05 + 0.08 * i] * len(fell), ls="", marker="x", ms=7,
                 color=line.get_color())
@@ -157,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         raise SystemExit(str(e)) from None
     for ln in lines:
-        print(f"{label(ln['pair'][0])} {ln['score_a']:.3f} -> {label(ln['pair'][1])} "
+        print(f"{set_label(ln['pair'][0])} {ln['score_a']:.3f} -> {set_label(ln['pair'][1])} "
               f"{ln['score_b']:.3f}: interior {'all walk' if ln['interior_all_walk'] else 'falls'}"
               f", scores {ln['interior_min_score']:.3f} to {ln['interior_max_score']:.3f}")
         for r in ln["points"]:

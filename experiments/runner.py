@@ -105,6 +105,33 @@ def set_label(params: str) -> str:
     return Path(params).stem if params.endswith(".toml") else params
 
 
+def split_case(case: str, flag: str = "--sets") -> tuple[str, dict]:
+    """``NAME_OR_FILE[:KEY=VALUE,...]`` as (set, changes), each change checked like a
+    parameter file's value; raises ConfigError naming ``flag`` on a malformed case."""
+    from geyer_env.controllers import params as pr
+    from geyer_env.errors import ConfigError
+
+    name, _, sets = case.partition(":")
+    if not name:
+        raise ConfigError(f"{flag} {case!r}: expected NAME_OR_FILE[:KEY=VALUE,...]")
+    return name, dict(pr.parse_assignment(t) for t in sets.split(",")) if sets else {}
+
+
+def load_case(case: str, flag: str = "--sets"):
+    """A case (:func:`split_case`): a shipped set or a TOML file (relative to the working
+    directory or to the repository) with its changes applied, and its label:
+    :func:`set_label`, then the changes as written."""
+    from geyer_env.controllers import params as pr
+
+    name, changes = split_case(case, flag)
+    rel = REPO / name
+    p = pr.load(rel if not Path(name).exists() and rel.is_file() else name)
+    if changes:
+        p = p.with_values(**changes)
+    sets = case.partition(":")[2]
+    return p, set_label(name) + (f" ({sets})" if sets else "")
+
+
 def walked_same_set(summary: dict, params: str | Path) -> bool:
     """Whether a run's summary.json records the reflex values and options of ``params`` (a
     shipped name or a file) as they are now: a run is reused for the same set, not for a file

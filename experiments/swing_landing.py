@@ -43,6 +43,8 @@ REPO = Path(__file__).resolve().parent.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from runner import load_case, set_label, split_case  # noqa: E402  (experiments/: shared helpers)
+
 from geyer_env.controllers import params as pr  # noqa: E402
 from geyer_env.errors import ConfigError  # noqa: E402
 from geyer_env.fitness import Task  # noqa: E402
@@ -60,15 +62,6 @@ LANDING_MS = 120
 FOREFOOT_BW = 0.05
 #: the early swing over which the swing HFL drive's terms are averaged [ms]
 HFL_EARLY_MS = 50
-
-
-def parse_case(text: str) -> tuple[str, dict]:
-    """``NAME_OR_FILE[:KEY=VALUE,...]`` as (set, overrides)."""
-    name, _, sets = text.partition(":")
-    if not name:
-        raise ConfigError(f"--case {text!r}: expected NAME_OR_FILE[:KEY=VALUE,...]")
-    changes = dict(pr.parse_assignment(s) for s in sets.split(",")) if sets else {}
-    return name, changes
 
 
 def _hfl_drive(p: pr.ReflexParams, col, side: str, dt: float) -> dict[str, np.ndarray]:
@@ -99,11 +92,8 @@ def _events(on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def measure(case: str, walk: float, skip: float) -> dict:
     """Walk one case and read its strides (see the module's docstring)."""
-    name, changes = parse_case(case)
-    rel = REPO / name  # a file named relative to the repository, as the default cases are
-    p = pr.load(rel if not Path(name).exists() and rel.is_file() else name)
-    if changes:
-        p = p.with_values(**changes)
+    name, changes = split_case(case, "--case")
+    p, _ = load_case(case, "--case")
     sim = Simulation(p, task=Task(target_speed=SPEED, duration=walk, objective="gait"))
     res = sim.run(walk, record=True, record_every=1)
     if res.fell:
@@ -201,7 +191,7 @@ def case_label(case: str) -> str:
     """A case's legend label: a file's stem or a shipped name as written ("young-1.3" has no
     suffix ".3"), then its overrides: ``young-1.3 (G_RF_knee_v=0.05)``."""
     name, _, sets = case.partition(":")
-    return (Path(name).stem if name.endswith(".toml") else name) + (f" ({sets})" if sets else "")
+    return set_label(name) + (f" ({sets})" if sets else "")
 
 
 def figure(path: Path, rows: list[dict]) -> None:
