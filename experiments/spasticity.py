@@ -4,8 +4,8 @@
                                      [--figure experiments/spasticity.png] [--short]
 
 Walks ``--params`` (default ``experiments/params/young-1.3-seed3.toml``, the predictive young
-gait the ageing study's representative pair starts from; ``young-1.3`` is the same optimum
-with the swing-knee brakes, ``young-1.3-thesis`` the thesis' set) healthy, with the shipped
+gait the ageing study's representative pair starts from; ``young-1.3`` is the shipped
+predictive set, ``young-1.3-thesis`` the thesis' set) healthy, with the shipped
 ``spastic-plantarflexors`` condition (three seeds of its random stimulation factor), with the
 unilateral ``hemiparetic-r`` condition, and over a severity sweep of the stretch-velocity
 hyper-reflex gain (condition files written into OUT/conditions/, the shipped condition with

@@ -645,36 +645,41 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
     assert not res.fell and abs(speed - 1.3) <= 0.05, (res.fall_reason, res.time_alive, speed)
 
 
-def test_young_1_3_is_the_widened_rectified_seed_3_optimum_and_its_old_sets_keep_their_studies():
-    """The shipped young-1.3 is a copy of young-hamrect-wide-seed3: the rectified-HFL seed-3
-    optimum (young-hamrect-seed3, young-1.3 before it; GH10's printed swing HFL law,
-    ham_hfl_rectified) searched on in space-hamrect-wide.toml from exactly that file, with
-    HFL's length gain now back inside Table I +- 25 % (documented 0.31); the highest score over
-    60 s of every gait-objective optimum, the objective's own rule. The set before that
-    (young-kvkv-seed3, the braked seed 3) is the rectified studies' base, and young-rfb-seed2
-    is where the young self-selected studies started, so their commands resume from those
-    files."""
+def test_young_1_3_is_the_ipop_seed_2_optimum_and_its_old_sets_keep_their_studies():
+    """The shipped young-1.3 is a copy of young-hamrect-ipop-seed2: the wider-bounds seed-2
+    optimum restarted with CMA-ES' population doubled, run to the stop rule (human_gait.md,
+    "IPOP restarts"), with the nine-muscle options of the sets before it (GH10's printed swing
+    HFL law, Song & Geyer's knee-velocity brakes). It is chosen by the objective: over 60 s it
+    scores above young-hamrect-wide-seed3, young-1.3 before it (documented 99.130 against
+    99.061), and walks 1.3 +- 0.05 m/s. The sets it replaced stay in experiments/human_gait
+    and differ from it; young-rfb-seed2 (young-1.3 earlier) is where the young
+    self-selected studies started, so their commands resume from those files."""
     from geyer_env.controllers import params as pr
-    from geyer_env.optimize import space as sp
+    from geyer_env.fitness import Task
     from geyer_env.paths import data_dir
 
     text = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
     hg = REPO / "experiments" / "human_gait"
-    wide = hg / "young-hamrect-wide-seed3.toml"
-    assert text.endswith(wide.read_text()) and "study 'young-hamrect-wide-seed3'" in text
+    ipop = hg / "young-hamrect-ipop-seed2.toml"
+    assert text.endswith(ipop.read_text()) and "study 'young-hamrect-ipop-seed2'" in text
     assert "stopped by the rule" in text and "objective gait" in text
     young = pr.load("young-1.3")
     assert young.options["ham_hfl_rectified"] is True
     assert (young.options["rf_swing_law"], young.options["bfsh_swing_law"]) == (
         "knee_velocity", "knee_velocity")
-    before = pr.load(hg / "young-hamrect-seed3.toml")
-    assert _archived_start("young-hamrect-wide-seed3") == before.to_dict()["reflex"]
+    before = pr.load(hg / "young-hamrect-wide-seed3.toml")
     assert young.options == before.options
-    local = sp.load("local").ranges["G_HFL"]
-    assert local.low <= young.reflex["G_HFL"] <= local.high < before.reflex["G_HFL"]
-    assert _archived_start("young-hamrect-seed3") == pr.load(
-        hg / "start-hamrect.toml").to_dict()["reflex"]
-    for old_file in ("young-hamrect-seed3.toml", "young-kvkv-seed3.toml", "young-rfb-seed2.toml"):
+    assert _archived_start("young-hamrect-ipop-seed2") == pr.load(
+        hg / "young-hamrect-wide-seed2.toml").to_dict()["reflex"]
+    scores = {}
+    for name, p in (("young-1.3", young), ("before", before)):
+        res, speed = _walk(p, task=Task(1.3, 60.0, objective="gait"), duration=60.0,
+                           record_every=20)
+        assert not res.fell and abs(speed - 1.3) <= 0.05, (name, res.fall_reason, speed)
+        scores[name] = res.episode_return
+    assert scores["young-1.3"] > scores["before"] + 0.01
+    for old_file in ("young-hamrect-wide-seed3.toml", "young-hamrect-seed3.toml",
+                     "young-kvkv-seed3.toml", "young-rfb-seed2.toml"):
         assert pr.load(hg / old_file).reflex != young.reflex
     old = pr.load(hg / "young-rfb-seed2.toml")
     for study in ("young-self-selected", "young-self-selected-seed2", "young-ss-pd"):
@@ -1351,9 +1356,10 @@ def test_the_ipop_restarts_continue_the_wide_optima_with_a_doubled_population(se
     "IPOP restarts"): each study started from exactly its wider-bounds seed's exported
     optimum, same space, objective, step and seed, with CMA-ES' population doubled to 26
     (recorded with the run); each exported set re-walks its trial's 20-s fitness and beats its
-    start on it (documented 98.998 / 99.031 / 99.013 against 98.945 / 98.874 / 99.009), and
-    each ends with HFL's length gain below 0.6 (Table I 0.35; documented 0.21 / 0.54 / 0.35;
-    seed 2 from 1.27: it left its hill)."""
+    start on it (documented 98.998 / 99.085 / 99.013 against 98.945 / 98.874 / 99.009). HFL's
+    length gain ends below 0.4 in seeds 1 and 3 (Table I 0.35; documented 0.21 / 0.35) and
+    comes down from 1.27 to below 0.8 in seed 2 (documented 0.72), on a hill of its own
+    (test_optimum_line_finds_the_ipop_seed_2_on_a_higher_hill_of_its_own)."""
     import re
 
     from geyer_env.fitness import Task
@@ -1375,7 +1381,27 @@ def test_the_ipop_restarts_continue_the_wide_optima_with_a_doubled_population(se
     new = score(p)
     assert new == pytest.approx(fitness, abs=1e-6)
     assert new > score(start)
-    assert p.reflex["G_HFL"] < 0.6
+    assert p.reflex["G_HFL"] < (0.8 if seed == 2 else 0.4) < start.reflex["G_HFL"] + 0.5
+
+
+def test_optimum_line_finds_the_ipop_seed_2_on_a_higher_hill_of_its_own(tmp_path):
+    """experiments/optimum_line_ipop.json (human_gait.md, "IPOP restarts"): after the restarts
+    with the doubled population, the line from IPOP seed 2 (the highest, 99.085 over 20 s) to
+    IPOP seed 3 dips at least 0.3 below both ends (documented: 98.61, 0.40 below seed 3), every
+    point walking; the line from seed 1 to seed 3 stays within 0.05 of seed 1 (documented
+    0.044): seed 2 climbed a higher hill of its own, seeds 1 and 3 share one."""
+    g = "experiments/human_gait/young-hamrect-ipop-seed{}.toml"
+    r = run("optimum_line.py", "--pair", f"{g.format(2)},{g.format(3)}", "--pair",
+            f"{g.format(1)},{g.format(3)}", "--steps", "4", "--extend", "0",
+            "--out", str(tmp_path), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    two_three, one_three = json.loads((tmp_path / "optimum_line.json").read_text())["lines"]
+    for pair in (two_three, one_three):
+        assert pair["interior_all_walk"], pair
+    assert two_three["score_a"] > two_three["score_b"] > one_three["score_a"]
+    assert two_three["interior_min_score"] < min(two_three["score_a"],
+                                                 two_three["score_b"]) - 0.3
+    assert one_three["interior_min_score"] > one_three["score_a"] - 0.05
 
 
 def test_optimum_line_finds_seed_2_on_a_hill_of_its_own_and_seeds_1_and_3_on_one(tmp_path):
@@ -1467,12 +1493,13 @@ def test_half_bfsh_brake_retuned_scores_higher_with_a_deeper_swing_knee():
     assert "stopped by the rule" in text and "objective gait" in text
     start = pr.load(g / "start-bfsh-half.toml")
     assert _archived_start("young-bfsh-half-seed3") == start.to_dict()["reflex"]
-    assert start.to_dict()["reflex"] == pr.load("young-1.3").with_values(
+    wide3 = g / "young-hamrect-wide-seed3.toml"  # young-1.3 when the study ran
+    assert start.to_dict()["reflex"] == pr.load(wide3).with_values(
         G_BFSH_knee_v=0.018).to_dict()["reflex"]
     p = pr.load(f).to_dict()["reflex"]
     assert p["G_BFSH_knee_v"] == 0.018 and p["G_RF_knee_v"] < 0.005
     ref = hg.reference_at()
-    held, young = hg.measure(str(f), 20.0, ref), hg.measure("young-1.3", 20.0, ref)
+    held, young = hg.measure(str(f), 20.0, ref), hg.measure(str(wide3), 20.0, ref)
     fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
     assert held["gait_fitness"] == pytest.approx(fitness, abs=1e-6)
     assert held["gait_fitness"] > young["gait_fitness"]
@@ -1480,15 +1507,16 @@ def test_half_bfsh_brake_retuned_scores_higher_with_a_deeper_swing_knee():
     assert held["knee_flexion_deg_rmse"] > young["knee_flexion_deg_rmse"] + 3.0
 
 
-def test_young_1_3_falls_with_spastic_plantarflexors_unless_hfl_length_gain_is_raised():
-    """experiments/spasticity.md: the shipped young-1.3 (G_HFL 0.31) falls within 2 s with
-    spastic-plantarflexors (documented 1.3 s, hip_too_low); the same set with only HFL's
-    length gain raised to 1.0, as in the rectified seed 3 that walks it, walks 20 s at about
-    1 m/s (documented 0.99), its healthy speed cut by a quarter like the other spastic walks."""
+def test_wide_seed_3_falls_with_spastic_plantarflexors_unless_hfl_length_gain_is_raised():
+    """experiments/spasticity.md: young-hamrect-wide-seed3 (young-1.3 until the IPOP restarts,
+    G_HFL 0.31) falls within 2 s with spastic-plantarflexors (documented 1.3 s, hip_too_low);
+    the same set with only HFL's length gain raised to 1.0, as in the rectified seed 3 that
+    walks it, walks 20 s at about 1 m/s (documented 0.99), its healthy speed cut by a quarter
+    like the other spastic walks."""
     from geyer_env.controllers import params as pr
     from geyer_env.simulation import Simulation
 
-    young = pr.load("young-1.3")
+    young = pr.load(REPO / "experiments" / "human_gait" / "young-hamrect-wide-seed3.toml")
     res = Simulation(young, conditions=["spastic-plantarflexors"]).run(10.0)
     assert res.fell and res.time_alive < 2.0 and res.fall_reason == "hip_too_low"
     raised = young.with_values(G_HFL=1.0)
