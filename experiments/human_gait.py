@@ -101,11 +101,39 @@ def load_case(case: str) -> tuple[pr.ReflexParams, str]:
     return runner.load_case(case, "--sets")
 
 
-def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dict:
+def score_with(p: pr.ReflexParams, walk: float, objectives, conditions=None) -> dict:
+    """``{"fitness_NAME": return, "terms_NAME": terms}`` of one ``walk``-s walk of ``p`` per
+    objective NAME in ``objectives`` (each at 1.3 m/s, the same walk whatever the objective):
+    how another objective ranks the same gait."""
+    out = {}
+    for name in objectives:
+        res = Simulation(p, conditions=resolve_conditions(conditions),
+                         task=Task(target_speed=SPEED, duration=walk, objective=name)).run(walk)
+        out[f"fitness_{name}"] = float(res.episode_return)
+        out[f"terms_{name}"] = res.terms
+    return out
+
+
+def hip_speed_swing(res, after_s: float = 5.0) -> dict:
+    """How the hip's forward speed rises and falls within the steps, after ``after_s`` s of the
+    walk (its recorded samples): ``hip_speed_sd_m_s`` and its 2nd-98th percentile range
+    ``hip_speed_range_m_s`` [m/s], what the thesis' instantaneous speed term charges beyond
+    the mean's offset."""
+    t, v = res.column("time"), res.column("hip_vx_m_s")
+    v = v[t > after_s]
+    if v.size == 0:
+        return {"hip_speed_sd_m_s": None, "hip_speed_range_m_s": None}
+    return {"hip_speed_sd_m_s": float(v.std()),
+            "hip_speed_range_m_s": [float(np.percentile(v, 2)), float(np.percentile(v, 98))]}
+
+
+def measure(params: str, walk: float, ref: rf.Reference, conditions=None,
+            also_score=()) -> dict:
     """Walk ``params`` (a set, optionally with changes: :func:`load_case`) for ``walk`` s and
     measure it against the issue's targets; the walk is also scored with the predictive
     ``gait`` objective at 1.3 m/s over its whole length (the optimiser's own yardstick, over a
-    longer horizon than its trials: ``gait_fitness``)."""
+    longer horizon than its trials: ``gait_fitness``), and with each objective of
+    ``also_score`` (:func:`score_with`: ``fitness_NAME``, ``terms_NAME``)."""
     p, label = load_case(params)
     sim = Simulation(p, conditions=resolve_conditions(conditions),
                      task=Task(target_speed=SPEED, duration=walk, objective="gait"))
@@ -124,6 +152,8 @@ def measure(params: str, walk: float, ref: rf.Reference, conditions=None) -> dic
         "params": params, "name": label, "fell": bool(res.fell),
         "time_alive_s": float(res.time_alive), "fall_reason": res.fall_reason,
         "gait_fitness": float(res.episode_return), "gait_terms": res.terms,
+        **score_with(p, walk, also_score, conditions),
+        **hip_speed_swing(res),
         "muscle_set": p.options.get("muscle_set", "gh2010"),
         "foot_contact": p.options["foot_contact"],
         "speed_m_s": st["speed_m_s"], "cadence_steps_per_min": st["cadence_steps_per_min"],
@@ -271,13 +301,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--name", default="human_gait",
                    help="stem of the files written: NAME.json, NAME_curves.png, "
                         "NAME_convergence.png")
+    p.add_argument("--also-score", nargs="*", default=[], metavar="OBJECTIVE",
+                   help="objectives (names or files) to score every walk with as well: "
+                        "fitness_OBJECTIVE and terms_OBJECTIVE in NAME.json")
     a = p.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     ref = reference_at(SPEED)
     try:
-        rows = [measure(s, a.walk, ref) for s in a.sets]
-        seed_rows = [measure(s, a.walk, ref) for s in a.seeds]
+        for name in a.also_score:
+            Task(objective=name)  # a bad objective is refused before any walk
+        rows = [measure(s, a.walk, ref, also_score=a.also_score) for s in a.sets]
+        seed_rows = [measure(s, a.walk, ref, also_score=a.also_score) for s in a.seeds]
     except ConfigError as e:
         raise SystemExit(str(e)) from None
     repeat = repeatability(seed_rows) if len(seed_rows) >= 2 else None
@@ -289,6 +324,7 @@ def main(argv: list[str] | None = None) -> int:
               f" swing knee {r['swing_knee_peak_deg']:.1f} hip {r['hip_range_deg']:.1f} "
               f"GRF {r['peak_grf_BW']:.2f} BW; targets {r['n_targets_met']}/{len(TARGETS)}; "
               f"gait fitness {r['gait_fitness']:.4f}"
+              + "".join(f"; {o} {r['fitness_' + o]:.4f}" for o in a.also_score)
               + (f"; FELL at {r['time_alive_s']:.1f} s ({r['fall_reason']})" if r["fell"] else ""))
     for s in studies:
         print(f"{s['study']}: {s['complete']} trials in {s['wall_s']:.0f} s, best {s['best']:.4f}"

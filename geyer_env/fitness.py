@@ -31,7 +31,17 @@ The gait measures, after SCONE's gait optimisations and the criteria of Veerkamp
 
 An *objective* is a named set of these weights (``controllers/objectives/<name>.toml``, with the
 source of each weight): ``thesis`` (the default; the thesis' fitness), ``gait`` (the
-predictive gait objective) and ``gait-self-selected`` (the same weights with no target speed).
+predictive gait objective), ``gait-step-speed`` (``gait`` with the speed charged per step) and
+``gait-self-selected`` (the same weights with no target speed).
+
+Speed measures (``speed_measure``, target mode). ``"instantaneous"`` (the default, the thesis'
+term above) charges the hip's forward velocity v at every time step, and with it the rise and
+fall of the speed within each step. ``"step_mean"`` (SCONE's GaitMeasure) charges each step's
+mean speed instead: when a foot takes a new contact (its vertical force rising to
+``STEP_LOAD_THRESHOLD`` body weights, at least ``MIN_STEP_DURATION`` after the last new
+contact), the step just ended pays 100 (t_step / T) w_speed min(((v_step - v_target) /
+v_target)^2, 1), v_step = (sum of v dt over the step) / t_step. The first step runs from the
+episode's start; the step under way at its end is not charged.
 A :class:`Task` takes its weights from its objective unless a field is given explicitly. The
 episode's sum of each term is kept apart (``TERMS``) for the study and summary.json.
 
@@ -76,7 +86,7 @@ from geyer_env.compiled import step_jit
 # Layout of the task vector handed to the kernel.
 (T_TARGET_SPEED, T_DURATION, T_W_SPEED, T_W_EFFORT, T_EFFORT_KIND, T_POWER_NORM, T_BODY_MASS,
  T_W_LIMIT, T_W_GRF, T_GRF_MAX, T_BODY_WEIGHT, T_W_HEAD, T_HEAD_HEIGHT, T_W_ANKLE_LIMIT,
- T_W_ACTIVATION, T_SPEED_MODE, T_V_MIN, T_ACTIVATION_PER, T_V_REF) = range(19)
+ T_W_ACTIVATION, T_SPEED_MODE, T_V_MIN, T_ACTIVATION_PER, T_V_REF, T_SPEED_MEASURE) = range(20)
 #: Effort terms: the thesis' muscle-force proxy, a metabolic model (geyer_env.metabolics), or
 #: the mean squared / cubed activation.
 EFFORTS = ("force", "umberger", "wang", "activation2", "activation3")
@@ -97,12 +107,24 @@ TERMS = ("alive", "speed", "effort", "limit_knee", "limit_ankle", "grf", "head",
 #: sum of E_dot / (m g) dt [m], sum of v dt [m], steps alive, the return before the last step
 #: (Simulation.run, so that its return equals the env's summed rewards exactly), terminal applied,
 #: sum of the mean cubed activation alpha dt [s] (activation per distance only).
+#: Then, for the step-mean speed measure only: the hip's forward distance [m] and the time [s]
+#: since the last new foot contact, and whether each foot (right, left) was loaded last step.
 (ACC_ENERGY, ACC_DISTANCE, ACC_STEPS, ACC_PREV_TOTAL, ACC_ENDED,
- ACC_ACTIVATION) = range(len(TERMS), len(TERMS) + 6)
+ ACC_ACTIVATION, ACC_STEP_DIST, ACC_STEP_TIME, ACC_LOADED_R,
+ ACC_LOADED_L) = range(len(TERMS), len(TERMS) + 10)
 #: Length of the episode's term array (Simulation.terms).
-N_ACC = len(TERMS) + 6
+N_ACC = len(TERMS) + 10
 #: Speed modes of the fitness (module docstring): the thesis' target speed, or none.
 SPEED_MODES = ("target", "self_selected")
+#: What the target-speed term charges (module docstring): the hip's velocity at every time step
+#: (the thesis' term) or the mean speed of each step, foot contact to foot contact (SCONE's
+#: GaitMeasure), which leaves the speed's rise and fall within a step free.
+SPEED_MEASURES = ("instantaneous", "step_mean")
+#: A foot takes a new contact when its vertical force rises to this share of body weight (SCONE
+#: GaitMeasure's load_threshold), and a step counts only after this many seconds
+#: (its min_step_duration).
+STEP_LOAD_THRESHOLD = 0.1
+MIN_STEP_DURATION = 0.1
 #: The default minimum speed of the self-selected mode [m/s] (not used in target mode).
 V_MIN = 0.5
 #: How the mean cubed activation is charged: per unit time (every objective's default) or, in
@@ -115,17 +137,18 @@ V_REF = 1.37
 #: centre at about 1.65 m over a hip at 1.00 m (GH10's HAT is 0.80 m long).
 HEAD_HEIGHT = 0.65
 #: The named objectives shipped in controllers/objectives.
-OBJECTIVES = ("thesis", "gait", "gait-self-selected", "gait-self-selected-per-distance")
+OBJECTIVES = ("thesis", "gait", "gait-step-speed", "gait-self-selected",
+              "gait-self-selected-per-distance")
 #: The Task fields an objective file sets, with their allowed ranges (None: a name).
 WEIGHT_RANGES = {"w_speed": (0.0, 100.0), "effort": None, "w_effort": (0.0, 100.0),
                  "w_limit": (0.0, 100.0), "w_ankle_limit": (0.0, 100.0),
                  "w_grf": (0.0, 100.0), "grf_max": (0.5, 10.0), "w_head": (0.0, 100.0),
                  "head_height": (0.0, 0.8), "w_activation": (0.0, 100.0),
                  "speed_mode": None, "v_min": (0.1, 2.0), "activation_per": None,
-                 "v_ref": (0.1, 3.0)}
+                 "v_ref": (0.1, 3.0), "speed_measure": None}
 #: The fields an objective file may leave out, with their defaults (every other one it sets).
 OPTIONAL_FIELDS = {"speed_mode": "target", "v_min": V_MIN, "activation_per": "time",
-                   "v_ref": V_REF}
+                   "v_ref": V_REF, "speed_measure": "instantaneous"}
 #: The efforts that have a cost per distance (the self-selected mode's effort).
 METABOLIC_EFFORTS = ("umberger", "wang")
 
@@ -176,6 +199,9 @@ def _load_objective(name: str) -> tuple[dict, dict]:
     if weights["activation_per"] not in ACTIVATION_PER:
         raise ConfigError(f"{path}: objective.activation_per = {weights['activation_per']!r} is "
                           f"not one of: {', '.join(ACTIVATION_PER)}")
+    if weights["speed_measure"] not in SPEED_MEASURES:
+        raise ConfigError(f"{path}: objective.speed_measure = {weights['speed_measure']!r} is "
+                          f"not one of: {', '.join(SPEED_MEASURES)}")
     for key in ("v_min", "v_ref"):
         lo, hi = WEIGHT_RANGES[key]
         if not (math.isfinite(weights[key]) and lo <= weights[key] <= hi):
@@ -225,6 +251,7 @@ class Task:
     v_min: float | None = None          # m/s, the self-selected mode's minimum speed
     activation_per: str | None = None   # "time" or "distance" (self-selected only)
     v_ref: float | None = None          # m/s, activation per distance: equal to per time at it
+    speed_measure: str | None = None    # "instantaneous" (the thesis') or "step_mean" (SCONE's)
 
     def __post_init__(self) -> None:
         from geyer_env.errors import ConfigError
@@ -245,6 +272,12 @@ class Task:
         if self.activation_per not in ACTIVATION_PER:
             raise ConfigError(f"activation_per = {self.activation_per!r} is not one of: "
                               f"{', '.join(ACTIVATION_PER)}")
+        if self.speed_measure not in SPEED_MEASURES:
+            raise ConfigError(f"speed_measure = {self.speed_measure!r} is not one of: "
+                              f"{', '.join(SPEED_MEASURES)}")
+        if self.speed_measure == "step_mean" and self.self_selected:
+            raise ConfigError("speed_measure = 'step_mean' needs speed_mode = 'target' (the "
+                              "self-selected mode charges only a walk below v_min)")
         if self.activation_per == "distance" and not self.self_selected:
             raise ConfigError("activation_per = 'distance' needs speed_mode = 'self_selected' "
                               "(a target-speed objective charges activation per unit time)")
@@ -266,12 +299,15 @@ class Task:
         (None in target mode, where no minimum speed acts) and ``target_speed_m_s`` (None in
         the self-selected mode: no target speed); with activation per distance also
         ``activation_per`` and ``v_ref_m_s`` (absent otherwise: records from before the field
-        read as "time")."""
+        read as "time"); with the step-mean speed measure also ``speed_measure`` (absent
+        otherwise: records from before the field read as "instantaneous")."""
         ss = self.self_selected
         rec = {"speed_mode": self.speed_mode, "v_min_m_s": self.v_min if ss else None,
                "target_speed_m_s": None if ss else self.target_speed}
         if self.activation_per != "time":
             rec.update(activation_per=self.activation_per, v_ref_m_s=self.v_ref)
+        if self.speed_measure != "instantaneous":
+            rec.update(speed_measure=self.speed_measure)
         return rec
 
     def weights(self) -> dict:
@@ -299,7 +335,8 @@ class Task:
                          self.w_limit, self.w_grf, self.grf_max, body_mass * g,
                          self.w_head, self.head_height, self.w_ankle_limit, self.w_activation,
                          float(SPEED_MODES.index(self.speed_mode)), self.v_min,
-                         float(ACTIVATION_PER.index(self.activation_per)), self.v_ref])
+                         float(ACTIVATION_PER.index(self.activation_per)), self.v_ref,
+                         float(SPEED_MEASURES.index(self.speed_measure))])
 
 
 def target_speed_for(objective: str, target_speed: float | None, flag: str = "--target-speed",
@@ -459,9 +496,45 @@ def head_acceleration_series(ax_hip: np.ndarray, az_hip: np.ndarray, theta: np.n
 
 
 @step_jit
+def step_mean_speed_penalty(v_forward: float, dt: float, task: np.ndarray, terms: np.ndarray,
+                            fz_r: float, fz_l: float) -> float:
+    """The step-mean speed measure's charge this time step [fitness points, >= 0].
+
+    Sums the hip's forward distance v dt [m] and the time [s] into ``terms``' accumulators; when
+    either foot takes a new contact (its vertical force ``fz_*`` [N] rising to
+    STEP_LOAD_THRESHOLD body weights) at least MIN_STEP_DURATION after the last one, charges
+    the step just ended: 100 (t_step / T) w_speed min(((v_step - v_target) / v_target)^2, 1),
+    v_step = distance / t_step its mean speed, and starts the next. The first step runs from
+    the episode's start; the step under way when the episode ends is not charged. The loads
+    are only noted on the episode's first time step, so a foot on the ground at the start is
+    no new contact."""
+    first = terms[ACC_STEP_TIME] == 0.0 and terms[ACC_STEP_DIST] == 0.0
+    terms[ACC_STEP_DIST] += v_forward * dt
+    terms[ACC_STEP_TIME] += dt
+    bw = task[T_BODY_WEIGHT]
+    loaded_r = 1.0 if fz_r >= STEP_LOAD_THRESHOLD * bw else 0.0
+    loaded_l = 1.0 if fz_l >= STEP_LOAD_THRESHOLD * bw else 0.0
+    new = ((loaded_r == 1.0 and terms[ACC_LOADED_R] == 0.0)
+           or (loaded_l == 1.0 and terms[ACC_LOADED_L] == 0.0))
+    terms[ACC_LOADED_R] = loaded_r
+    terms[ACC_LOADED_L] = loaded_l
+    if first or not new or terms[ACC_STEP_TIME] < MIN_STEP_DURATION:
+        return 0.0
+    t_step = terms[ACC_STEP_TIME]
+    err = (terms[ACC_STEP_DIST] / t_step - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
+    pen = err * err
+    if pen > 1.0:
+        pen = 1.0
+    terms[ACC_STEP_DIST] = 0.0
+    terms[ACC_STEP_TIME] = 0.0
+    return 100.0 * t_step / task[T_DURATION] * task[T_W_SPEED] * pen
+
+
+@step_jit
 def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
                 lam: float = 0.0, gam: float = 0.0, eta: float = 0.0, lam_a: float = 0.0,
-                alpha: float = 0.0, terms: np.ndarray = None) -> tuple:
+                alpha: float = 0.0, terms: np.ndarray = None, fz_r: float = 0.0,
+                fz_l: float = 0.0) -> tuple:
     """Reward of one step and its terms (alive, speed penalty, effort penalty, gait-measure
     penalty); ``lam``, ``gam``, ``lam_a`` from :func:`gait_measures`, ``eta`` = |a_head| / g,
     ``alpha`` the mean cubed activation. ``terms`` (N_ACC long), when given, accumulates each
@@ -470,13 +543,21 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
     In the self-selected speed mode the speed penalty is the shortfall below v_min only and the
     step pays no effort: ``effort`` (E_dot / (m g)) and ``v_forward`` are summed, times dt, into
     ``terms``' accumulators for :func:`end_episode` (nothing is summed without ``terms``); with
-    activation per distance the step pays no activation either, and ``alpha`` dt is summed."""
+    activation per distance the step pays no activation either, and ``alpha`` dt is summed.
+
+    With the step-mean speed measure (target mode) the speed is charged per step, where a foot
+    takes a new contact (:func:`step_mean_speed_penalty`, from ``fz_r``, ``fz_l``, the feet's
+    vertical forces [N]; it needs ``terms``), not at every time step."""
     scale = 100.0 * dt / task[T_DURATION]
+    step_mean = task[T_SPEED_MEASURE] != 0.0 and terms is not None
     if task[T_SPEED_MODE] == 0.0:
-        err = (v_forward - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
-        pen = err * err
-        if pen > 1.0:
-            pen = 1.0
+        if step_mean:
+            pen = 0.0
+        else:
+            err = (v_forward - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
+            pen = err * err
+            if pen > 1.0:
+                pen = 1.0
         eff = scale * task[T_W_EFFORT] * effort
     else:
         pen = 0.0
@@ -496,6 +577,8 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
         if per_distance:
             alpha = 0.0  # charged per distance at the episode's end
     speed = scale * task[T_W_SPEED] * pen
+    if step_mean and task[T_SPEED_MODE] == 0.0:
+        speed = step_mean_speed_penalty(v_forward, dt, task, terms, fz_r, fz_l)
     gait = scale * (task[T_W_LIMIT] * lam + task[T_W_GRF] * gam + task[T_W_HEAD] * eta
                     + task[T_W_ANKLE_LIMIT] * lam_a + task[T_W_ACTIVATION] * alpha)
     if terms is not None:

@@ -499,7 +499,9 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
             alpha += aux[slot(A_ACT, A_X_ACT, i)] ** 3
         alpha /= n
     r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam, eta,
-                                                lam_a, alpha, terms)
+                                                lam_a, alpha, terms,
+                                                aux[A_GRF + 1] + aux[A_GRF + 3],
+                                                aux[A_GRF + 5] + aux[A_GRF + 7])
     aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r
     aux[A_R_ALIVE] = alive

@@ -1523,3 +1523,26 @@ def test_wide_seed_3_falls_with_spastic_plantarflexors_unless_hfl_length_gain_is
     res, speed = _walk(raised, conditions=["spastic-plantarflexors"], duration=20.0,
                        record_every=20)
     assert not res.fell and 0.85 < speed < 1.1
+
+
+def test_human_gait_also_scores_the_same_walks_with_other_objectives(tmp_path):
+    """human_gait.py --also-score (human_gait.md, "Speed per step"): every walk is scored with
+    each named objective as well (fitness_NAME, terms_NAME); scored again with `gait` it gives
+    exactly its gait_fitness, and under gait-step-speed only the speed term differs from
+    `gait`'s. An unknown objective is refused in one line before any walk."""
+    r = run("human_gait.py", "--sets", "young-1.3", "--walk", "10", "--also-score", "gait",
+            "gait-step-speed", "--out", str(tmp_path), "--name", "hg", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    row = json.loads((tmp_path / "hg.json").read_text())["sets"][0]
+    assert row["fitness_gait"] == row["gait_fitness"]
+    lo, hi = row["hip_speed_range_m_s"]
+    assert 0.0 < row["hip_speed_sd_m_s"] < 0.3 and lo < row["speed_m_s"] < hi
+    step, gait = row["terms_gait-step-speed"], row["gait_terms"]
+    assert step["speed"] < gait["speed"]
+    assert all(step[k] == gait[k] for k in gait if k != "speed")
+    assert row["fitness_gait-step-speed"] == pytest.approx(
+        row["gait_fitness"] + gait["speed"] - step["speed"], abs=1e-9)
+    bad = run("human_gait.py", "--sets", "young-1.3", "--also-score", "fastest", "--out",
+              str(tmp_path), cwd=tmp_path)
+    assert bad.returncode != 0 and "fastest" in bad.stderr
+    assert not (tmp_path / "human_gait.json").exists()

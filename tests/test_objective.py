@@ -90,6 +90,67 @@ def test_out_of_range_weight_in_a_file_names_the_field(tmp_path):
         Task(objective=str(f))
 
 
+def test_the_step_mean_speed_measure_charges_each_steps_mean_speed_on_a_real_walk():
+    """gait-step-speed (speed_measure "step_mean", SCONE's GaitMeasure): on a recorded 10-s walk
+    of young-1.3, the speed term is exactly the sum over the steps completed, each new foot
+    contact (heel + ball force >= 0.1 BW) at least 0.1 s after the last one, of 100 (t_step /
+    T) w_speed min(((v_step - v_target) / v_target)^2, 1), v_step the step's mean hip speed;
+    one charge per step at the walk's cadence. The walk itself and every other term are those
+    of `gait`, and the within-step rise and fall of the speed, which `gait` charges, is not
+    charged: the step-mean term is below the instantaneous one."""
+    from geyer_env.fitness import MIN_STEP_DURATION, STEP_LOAD_THRESHOLD
+
+    dur = 10.0
+    walks = {}
+    for obj in ("gait", "gait-step-speed"):
+        sim = Simulation("young-1.3", task=Task(1.3, dur, objective=obj))
+        walks[obj] = sim, sim.run(dur, record=True, record_every=1)
+    sim, res = walks["gait-step-speed"]
+    base = walks["gait"][1]
+    same = [i for i, name in enumerate(res.columns) if name not in ("reward", "penalty_speed")]
+    assert np.array_equal(res.records[:, same], base.records[:, same], equal_nan=True)
+    assert not res.fell
+    c, bw, w = res.column, sim.biped.body_weight, Task(objective="gait-step-speed").w_speed
+    loaded = [(c(f"grf_heel_{s}_z_N") + c(f"grf_ball_{s}_z_N")) >= STEP_LOAD_THRESHOLD * bw
+              for s in "rl"]
+    v = c("hip_vx_m_s")
+    dist = t_step = charge = 0.0
+    steps = 0
+    for k in range(len(v)):
+        dist += v[k] * res.dt
+        t_step += res.dt
+        new = k > 0 and any(loaded[j][k] and not loaded[j][k - 1] for j in range(2))
+        if new and t_step >= MIN_STEP_DURATION:
+            err = (dist / t_step - 1.3) / 1.3
+            charge += 100.0 * t_step / dur * w * min(err * err, 1.0)
+            steps += 1
+            dist = t_step = 0.0
+    assert res.terms["speed"] == pytest.approx(charge, rel=1e-12, abs=1e-12)
+    assert 15 <= steps <= 22  # 10 s at about 115 steps/min
+    assert 0.0 < res.terms["speed"] < base.terms["speed"]
+    for term in TERMS:
+        if term != "speed":
+            assert res.terms[term] == base.terms[term], term
+    assert res.episode_return == pytest.approx(
+        base.episode_return + base.terms["speed"] - res.terms["speed"], abs=1e-9)
+
+
+def test_a_bad_speed_measure_is_refused_naming_the_field(tmp_path):
+    weights, _ = load_objective("gait")
+    weights["speed_measure"] = "stride"
+    f = tmp_path / "bad.toml"
+    f.write_text("[objective]\n" + "".join(
+        f"{k} = {json.dumps(v)}\n" for k, v in weights.items()))
+    with pytest.raises(ConfigError, match="objective.speed_measure = 'stride' is not one of: "
+                                          "instantaneous, step_mean") as e:
+        Task(objective=str(f))
+    assert "\n" not in str(e.value)
+    with pytest.raises(ConfigError, match="speed_measure = 'step_mean' needs speed_mode"):
+        Task(objective="gait-self-selected", speed_measure="step_mean")
+    assert Task(objective="gait").speed_record().get("speed_measure") is None
+    assert Task(objective="gait-step-speed").speed_record()["speed_measure"] == "step_mean"
+
+
 @pytest.fixture(scope="module")
 def gait_walk():
     sim = Simulation("young-1.3-thesis", task=Task(duration=DUR, objective="gait"))
