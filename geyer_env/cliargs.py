@@ -39,7 +39,9 @@ def _add_objective_args(p: argparse.ArgumentParser) -> None:
                         "the thesis' muscle-force effort), 'gait' (the predictive gait "
                         "objective: Wang 2012 cost of transport, knee and ankle limit moments, "
                         "GRF above 1.5 BW, head acceleration, cubed activation; sources in "
-                        "controllers/objectives/gait.toml), 'gait-self-selected' (the same with "
+                        "controllers/objectives/gait.toml), 'gait-step-speed' (that with the "
+                        "target speed charged per step, SCONE's gait measure, not per time "
+                        "step), 'gait-self-selected' (the same with "
                         "no target speed: cost per distance, a minimum speed v_min only; no "
                         "--target-speed), 'gait-self-selected-per-distance' (that with the "
                         "cubed activation charged per distance too) or an objective TOML file")

@@ -133,6 +133,18 @@ def test_the_step_mean_speed_measure_charges_each_steps_mean_speed_on_a_real_wal
             assert res.terms[term] == base.terms[term], term
     assert res.episode_return == pytest.approx(
         base.episode_return + base.terms["speed"] - res.terms["speed"], abs=1e-9)
+    # the env pays the same per-step charges as the fast path (3 s)
+    env = WalkerEnv("young-1.3", max_episode_seconds=3.0, objective="gait-step-speed",
+                    frame_skip=10, action_mode="residual")
+    env.reset(seed=0)
+    total, done, info = 0.0, False, {}
+    while not done:
+        _, r, term, trunc, info = env.step(np.zeros(env.action_space.shape))
+        total += r
+        done = term or trunc
+    fast = Simulation("young-1.3", task=Task(1.3, 3.0, objective="gait-step-speed")).run(3.0)
+    assert total == pytest.approx(fast.episode_return, abs=1e-9)
+    assert info["fitness_terms"]["speed"] == pytest.approx(fast.terms["speed"], abs=1e-12)
 
 
 def test_a_bad_speed_measure_is_refused_naming_the_field(tmp_path):
