@@ -1546,3 +1546,51 @@ def test_human_gait_also_scores_the_same_walks_with_other_objectives(tmp_path):
               str(tmp_path), cwd=tmp_path)
     assert bad.returncode != 0 and "fastest" in bad.stderr
     assert not (tmp_path / "human_gait.json").exists()
+
+
+@pytest.mark.parametrize("seed, start", [(2, "young-hamrect-ipop-seed2"),
+                                         (3, "young-hamrect-ipop-seed3")])
+def test_the_step_speed_searches_brake_the_swing_knee_more_than_their_starts(seed, start):
+    """experiments/human_gait/young-stepspeed-seed{2,3}.toml (human_gait.md, "Speed per step"):
+    searched with gait-step-speed from exactly the IPOP seed's optimum (the archive's start;
+    seed 2's is young-1.3), same space, step and seed; each exported set re-walks its trial's
+    20-s gait-step-speed fitness and beats its start on it. Both swing-knee brakes end stronger
+    than the start's (RF's flexion brake, BFSH's extension brake), and over 60 s the swing
+    knee peaks lower than the start's (documented: see human_gait_step_speed.json)."""
+    import re
+
+    sys.path.insert(0, str(REPO / "experiments"))
+    import human_gait as hg
+
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+
+    study = f"young-stepspeed-seed{seed}"
+    g = REPO / "experiments" / "human_gait"
+    text = (g / f"{study}.toml").read_text()
+    assert "objective gait-step-speed" in text and f"seed {seed}\n" in text
+
+    start_set = pr.load(g / f"{start}.toml")
+    assert _archived_start(study) == start_set.to_dict()["reflex"]
+    p = pr.load(g / f"{study}.toml")
+    assert p.options == start_set.options
+    with (REPO / "experiments" / "studies" / f"{study}.jsonl").open() as fh:
+        head = json.loads(fh.readline())["user_attrs"]
+    assert head["objective"] == "gait-step-speed" and head["speed_measure"] == "step_mean"
+
+    def score(q) -> float:
+        task = Task(1.3, 20.0, objective="gait-step-speed")
+        return Simulation(q, task=task).run(20.0).episode_return
+
+    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
+    new = score(p)
+    assert new == pytest.approx(fitness, abs=1e-6)
+    assert new > score(start_set)
+    gains, gains0 = p.to_dict()["reflex"], start_set.to_dict()["reflex"]
+    for brake in ("G_RF_knee_v", "G_BFSH_knee_v"):
+        assert gains[brake] > gains0[brake], brake
+    ref = hg.reference_at()
+    knee, knee0 = (hg.measure(str(f), 60.0, ref)["swing_knee_peak_deg"]
+                   for f in (g / f"{study}.toml", g / f"{start}.toml"))
+    assert knee < knee0 - 2.0
