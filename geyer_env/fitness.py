@@ -547,9 +547,9 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
 
     With the step-mean speed measure (target mode) the speed is charged per step, where a foot
     takes a new contact (:func:`step_mean_speed_penalty`, from ``fz_r``, ``fz_l``, the feet's
-    vertical forces [N]; it needs ``terms``), not at every time step."""
+    vertical forces [N]), not at every time step; without ``terms`` it charges no speed."""
     scale = 100.0 * dt / task[T_DURATION]
-    step_mean = task[T_SPEED_MEASURE] != 0.0 and terms is not None
+    step_mean = task[T_SPEED_MEASURE] != 0.0
     if task[T_SPEED_MODE] == 0.0:
         if step_mean:
             pen = 0.0
@@ -577,8 +577,9 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
         if per_distance:
             alpha = 0.0  # charged per distance at the episode's end
     speed = scale * task[T_W_SPEED] * pen
-    if step_mean and task[T_SPEED_MODE] == 0.0:
-        speed = step_mean_speed_penalty(v_forward, dt, task, terms, fz_r, fz_l)
+    if terms is not None:  # (a literal None check, so that the compiler drops it without terms)
+        if step_mean and task[T_SPEED_MODE] == 0.0:
+            speed = step_mean_speed_penalty(v_forward, dt, task, terms, fz_r, fz_l)
     gait = scale * (task[T_W_LIMIT] * lam + task[T_W_GRF] * gam + task[T_W_HEAD] * eta
                     + task[T_W_ANKLE_LIMIT] * lam_a + task[T_W_ACTIVATION] * alpha)
     if terms is not None:
