@@ -1594,3 +1594,27 @@ def test_the_step_speed_searches_brake_the_swing_knee_more_than_their_starts(see
     knee, knee0 = (hg.measure(str(f), 60.0, ref)["swing_knee_peak_deg"]
                    for f in (g / f"{study}.toml", g / f"{start}.toml"))
     assert knee < knee0 - 2.0
+
+
+def test_the_step_speed_search_from_ipop_seed_1_stopped_on_its_start():
+    """experiments/human_gait/young-stepspeed-seed1.toml (human_gait.md, "Speed per step"): the
+    gait-step-speed search from exactly IPOP seed 1's optimum stopped by the rule with its
+    start the best (trial 0): the exported set is IPOP seed 1's reflexes exactly, and it
+    re-walks the trial's 20-s gait-step-speed fitness (documented 99.184)."""
+    import re
+
+    from geyer_env.controllers import params as pr
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+
+    g = REPO / "experiments" / "human_gait"
+    text = (g / "young-stepspeed-seed1.toml").read_text()
+    assert "trial 0, fitness" in text and "stopped by the rule" in text
+    assert "objective gait-step-speed" in text
+    start = pr.load(g / "young-hamrect-ipop-seed1.toml")
+    assert _archived_start("young-stepspeed-seed1") == start.to_dict()["reflex"]
+    p = pr.load(g / "young-stepspeed-seed1.toml")
+    assert p.to_dict()["reflex"] == start.to_dict()["reflex"] and p.options == start.options
+    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
+    res = Simulation(p, task=Task(1.3, 20.0, objective="gait-step-speed")).run(20.0)
+    assert res.episode_return == pytest.approx(fitness, abs=1e-6)
