@@ -645,41 +645,42 @@ def test_the_shipped_young_seed_is_its_converged_study_and_walks_60s_at_1_3(seed
     assert not res.fell and abs(speed - 1.3) <= 0.05, (res.fall_reason, res.time_alive, speed)
 
 
-def test_young_1_3_is_the_ipop_seed_2_optimum_and_its_old_sets_keep_their_studies():
-    """The shipped young-1.3 is a copy of young-hamrect-ipop-seed2: the wider-bounds seed-2
-    optimum restarted with CMA-ES' population doubled, run to the stop rule (human_gait.md,
-    "IPOP restarts"), with the nine-muscle options of the sets before it (GH10's printed swing
-    HFL law, Song & Geyer's knee-velocity brakes). It is chosen by the objective: over 60 s it
-    scores above young-hamrect-wide-seed3, young-1.3 before it (documented 99.130 against
-    99.061), and walks 1.3 +- 0.05 m/s. The sets it replaced stay in experiments/human_gait
-    and differ from it; young-rfb-seed2 (young-1.3 earlier) is where the young
-    self-selected studies started, so their commands resume from those files."""
+def test_young_1_3_is_the_step_speed_seed_3_optimum_and_its_old_sets_keep_their_studies():
+    """The shipped young-1.3 is a copy of young-stepspeed-seed3: the IPOP seed-3 optimum searched
+    on with the gait-step-speed objective to the stop rule (human_gait.md, "Speed per step"),
+    with the nine-muscle options of the sets before it (GH10's printed swing HFL law, Song &
+    Geyer's knee-velocity brakes). It is chosen by that objective's own score: over 60 s it
+    scores above the other two step-speed seeds and young-hamrect-ipop-seed2 (young-1.3
+    before it; documented 99.249 against 99.228, 99.214, 99.191), and walks 1.3 +- 0.05 m/s.
+    The sets it replaced stay in experiments/human_gait and differ from it; young-rfb-seed2
+    (young-1.3 earlier) is where the young self-selected studies started, so their commands
+    resume from those files."""
     from geyer_env.controllers import params as pr
     from geyer_env.fitness import Task
     from geyer_env.paths import data_dir
 
     text = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
     hg = REPO / "experiments" / "human_gait"
-    ipop = hg / "young-hamrect-ipop-seed2.toml"
-    assert text.endswith(ipop.read_text()) and "study 'young-hamrect-ipop-seed2'" in text
-    assert "stopped by the rule" in text and "objective gait" in text
+    shipped = hg / "young-stepspeed-seed3.toml"
+    assert text.endswith(shipped.read_text()) and "study 'young-stepspeed-seed3'" in text
+    assert "stopped by the rule" in text and "objective gait-step-speed" in text
     young = pr.load("young-1.3")
     assert young.options["ham_hfl_rectified"] is True
     assert (young.options["rf_swing_law"], young.options["bfsh_swing_law"]) == (
         "knee_velocity", "knee_velocity")
-    before = pr.load(hg / "young-hamrect-wide-seed3.toml")
+    before = pr.load(hg / "young-hamrect-ipop-seed2.toml")
     assert young.options == before.options
-    assert _archived_start("young-hamrect-ipop-seed2") == pr.load(
-        hg / "young-hamrect-wide-seed2.toml").to_dict()["reflex"]
     scores = {}
-    for name, p in (("young-1.3", young), ("before", before)):
-        res, speed = _walk(p, task=Task(1.3, 60.0, objective="gait"), duration=60.0,
+    rivals = {"before": before, **{f"seed{k}": pr.load(hg / f"young-stepspeed-seed{k}.toml")
+                                   for k in (1, 2)}}
+    for name, p in (("young-1.3", young), *rivals.items()):
+        res, speed = _walk(p, task=Task(1.3, 60.0, objective="gait-step-speed"), duration=60.0,
                            record_every=20)
         assert not res.fell and abs(speed - 1.3) <= 0.05, (name, res.fall_reason, speed)
         scores[name] = res.episode_return
-    assert scores["young-1.3"] > scores["before"] + 0.01
-    for old_file in ("young-hamrect-wide-seed3.toml", "young-hamrect-seed3.toml",
-                     "young-kvkv-seed3.toml", "young-rfb-seed2.toml"):
+    assert all(scores["young-1.3"] > scores[k] for k in rivals), scores
+    for old_file in ("young-hamrect-ipop-seed2.toml", "young-hamrect-wide-seed3.toml",
+                     "young-hamrect-seed3.toml", "young-kvkv-seed3.toml", "young-rfb-seed2.toml"):
         assert pr.load(hg / old_file).reflex != young.reflex
     old = pr.load(hg / "young-rfb-seed2.toml")
     for study in ("young-self-selected", "young-self-selected-seed2", "young-ss-pd"):
@@ -1553,7 +1554,7 @@ def test_human_gait_also_scores_the_same_walks_with_other_objectives(tmp_path):
 def test_the_step_speed_searches_brake_the_swing_knee_more_than_their_starts(seed, start):
     """experiments/human_gait/young-stepspeed-seed{2,3}.toml (human_gait.md, "Speed per step"):
     searched with gait-step-speed from exactly the IPOP seed's optimum (the archive's start;
-    seed 2's is young-1.3), same space, step and seed; each exported set re-walks its trial's
+    seed 2's was young-1.3 then), same space, step and seed; each exported set re-walks its trial's
     20-s gait-step-speed fitness and beats its start on it. Both swing-knee brakes end stronger
     than the start's (RF's flexion brake, BFSH's extension brake), and over 60 s the swing
     knee peaks lower than the start's (documented: see human_gait_step_speed.json)."""

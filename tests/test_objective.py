@@ -379,15 +379,16 @@ def test_cmaes_popsize_sets_the_trials_per_generation_and_is_stored_with_the_run
 
 
 def test_young_1_3_walks_its_speed_off_the_knee_limit_the_thesis_set_hangs_on():
-    """The shipped young-1.3 (the gait objective's optimum, issue 17) over 20 s: no fall,
-    1.3 +- 0.05 m/s, a better gait-objective score than young-1.3-thesis, and a small fraction
-    of the support young-1.3-thesis takes from the soft knee limit."""
+    """The shipped young-1.3 (the gait-step-speed objective's optimum, issue 17) over 20 s: no
+    fall, 1.3 +- 0.05 m/s, a better gait-objective score than young-1.3-thesis, and a small
+    fraction of the support young-1.3-thesis takes from the soft knee limit."""
     from geyer_env.controllers import params as pr
     from geyer_env.paths import data_dir
     from geyer_env.summary import summarize
 
     header = (data_dir("controllers") / "params" / "young-1.3.toml").read_text()
-    assert "`gait` objective" in header and pr.load("young-1.3").options["foot_contact"] == "pad"
+    assert "`gait-step-speed` objective" in header
+    assert pr.load("young-1.3").options["foot_contact"] == "pad"
     out = {}
     for name in ("young-1.3", "young-1.3-thesis"):
         sim = Simulation(name, task=Task(1.3, 20.0, objective="gait"))
