@@ -1619,3 +1619,41 @@ def test_the_step_speed_search_from_ipop_seed_1_stopped_on_its_start():
     fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
     res = Simulation(p, task=Task(1.3, 20.0, objective="gait-step-speed")).run(20.0)
     assert res.episode_return == pytest.approx(fitness, abs=1e-6)
+
+
+def test_the_step_speed_ipop_restart_of_seed_2_swings_the_knee_in_target_and_joins_seeds_1_3():
+    """experiments/human_gait/young-stepspeed-ipop-seed2.toml (human_gait.md, "Speed per step"):
+    step-speed seed 2 restarted from exactly its exported optimum with the population doubled
+    (26, recorded with the run), same objective, space, step and seed, to the stop rule; it
+    re-walks its trial's 20-s gait-step-speed fitness and beats its start. Over 60 s its swing
+    knee peaks within the issue's 50-72 deg (documented 69.3), and with step-speed seeds 1 and
+    3 it meets the repeatability target (documented: cadence spread 5.2 steps/min, curves
+    within 1.6 deg hip and 4.6 deg knee)."""
+    import re
+
+    sys.path.insert(0, str(REPO / "experiments"))
+    import human_gait as hg
+
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+
+    g = REPO / "experiments" / "human_gait"
+    study = "young-stepspeed-ipop-seed2"
+    p, text, start = _continued(study, g / "young-stepspeed-seed2.toml")
+    assert "objective gait-step-speed" in text and "--popsize 26" in text
+    with (REPO / "experiments" / "studies" / f"{study}.jsonl").open() as fh:
+        run_rec = json.loads(fh.readline())["user_attrs"]["runs"][0]
+    assert run_rec["popsize"] == 26 and run_rec["seed"] == 2
+
+    def score(q) -> float:
+        task = Task(1.3, 20.0, objective="gait-step-speed")
+        return Simulation(q, task=task).run(20.0).episode_return
+
+    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
+    new = score(p)
+    assert new == pytest.approx(fitness, abs=1e-6) and new > score(start)
+    ref = hg.reference_at()
+    rows = [hg.measure(str(g / f), 60.0, ref) for f in (
+        "young-stepspeed-seed1.toml", f"{study}.toml", "young-stepspeed-seed3.toml")]
+    assert 50.0 <= rows[1]["swing_knee_peak_deg"] <= 72.0
+    assert hg.repeatability(rows)["repeatable"]
