@@ -505,10 +505,9 @@ def step_mean_speed_penalty(v_forward: float, dt: float, task: np.ndarray, terms
     STEP_LOAD_THRESHOLD body weights) at least MIN_STEP_DURATION after the last one, charges
     the step just ended: 100 (t_step / T) w_speed min(((v_step - v_target) / v_target)^2, 1),
     v_step = distance / t_step its mean speed, and starts the next. The first step runs from
-    the episode's start; the step under way when the episode ends is not charged. The loads
-    are only noted on the episode's first time step, so a foot on the ground at the start is
-    no new contact."""
-    first = terms[ACC_STEP_TIME] == 0.0 and terms[ACC_STEP_DIST] == 0.0
+    the episode's start; the step under way when the episode ends is not charged. A foot on
+    the ground at the start counts as a new contact on the first time step, which is shorter
+    than MIN_STEP_DURATION and so charges nothing."""
     terms[ACC_STEP_DIST] += v_forward * dt
     terms[ACC_STEP_TIME] += dt
     bw = task[T_BODY_WEIGHT]
@@ -518,7 +517,7 @@ def step_mean_speed_penalty(v_forward: float, dt: float, task: np.ndarray, terms
            or (loaded_l == 1.0 and terms[ACC_LOADED_L] == 0.0))
     terms[ACC_LOADED_R] = loaded_r
     terms[ACC_LOADED_L] = loaded_l
-    if first or not new or terms[ACC_STEP_TIME] < MIN_STEP_DURATION:
+    if not new or terms[ACC_STEP_TIME] < MIN_STEP_DURATION:
         return 0.0
     t_step = terms[ACC_STEP_TIME]
     err = (terms[ACC_STEP_DIST] / t_step - task[T_TARGET_SPEED]) / task[T_TARGET_SPEED]
@@ -549,7 +548,7 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
     takes a new contact (:func:`step_mean_speed_penalty`, from ``fz_r``, ``fz_l``, the feet's
     vertical forces [N]), not at every time step; without ``terms`` it charges no speed."""
     scale = 100.0 * dt / task[T_DURATION]
-    step_mean = task[T_SPEED_MEASURE] != 0.0
+    step_mean = task[T_SPEED_MEASURE] != 0.0 and task[T_SPEED_MODE] == 0.0
     if task[T_SPEED_MODE] == 0.0:
         if step_mean:
             pen = 0.0
@@ -578,7 +577,7 @@ def step_reward(v_forward: float, effort: float, dt: float, task: np.ndarray,
             alpha = 0.0  # charged per distance at the episode's end
     speed = scale * task[T_W_SPEED] * pen
     if terms is not None:  # (a literal None check, so that the compiler drops it without terms)
-        if step_mean and task[T_SPEED_MODE] == 0.0:
+        if step_mean:
             speed = step_mean_speed_penalty(v_forward, dt, task, terms, fz_r, fz_l)
     gait = scale * (task[T_W_LIMIT] * lam + task[T_W_GRF] * gam + task[T_W_HEAD] * eta
                     + task[T_W_ANKLE_LIMIT] * lam_a + task[T_W_ACTIVATION] * alpha)

@@ -487,21 +487,19 @@ def act(obs, aux, moment, mus, mstate, stim_in, use_reflex, t, dt, rp, ro, bw_ov
         eta = aux[A_HEAD_ACC] * task[T_BODY_MASS] / task[T_BODY_WEIGHT]
     else:
         aux[A_HEAD_ACC] = math.nan
+    fz_r = aux[A_GRF + 1] + aux[A_GRF + 3]  # each foot's vertical force, heel + ball [N]
+    fz_l = aux[A_GRF + 5] + aux[A_GRF + 7]
     lam = gam = lam_a = 0.0
     if task[T_W_LIMIT] > 0.0 or task[T_W_GRF] > 0.0 or task[T_W_ANKLE_LIMIT] > 0.0:
-        lam, gam, lam_a = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4],
-                                        aux[A_GRF + 1] + aux[A_GRF + 3],
-                                        aux[A_GRF + 5] + aux[A_GRF + 7], task,
-                                        aux[A_TAU_LIM], aux[A_TAU_LIM + 3])
+        lam, gam, lam_a = gait_measures(aux[A_TAU_LIM + 1], aux[A_TAU_LIM + 4], fz_r, fz_l,
+                                        task, aux[A_TAU_LIM], aux[A_TAU_LIM + 3])
     alpha = 0.0
     if task[T_W_ACTIVATION] > 0.0:
         for i in range(n):
             alpha += aux[slot(A_ACT, A_X_ACT, i)] ** 3
         alpha /= n
     r, alive, speed, effort, gpen = step_reward(aux[A_HIP + 2], effort, dt, task, lam, gam, eta,
-                                                lam_a, alpha, terms,
-                                                aux[A_GRF + 1] + aux[A_GRF + 3],
-                                                aux[A_GRF + 5] + aux[A_GRF + 7])
+                                                lam_a, alpha, terms, fz_r, fz_l)
     aux[A_R_GAIT] = gpen
     aux[A_REWARD] = r
     aux[A_R_ALIVE] = alive

@@ -1169,6 +1169,21 @@ def _archived_start(study: str) -> dict:
         return stored_start(json.loads(f.readline())["user_attrs"]).to_dict()["reflex"]
 
 
+def _score_20s(p, objective: str = "gait") -> float:
+    """The 20-s fitness of set ``p`` at 1.3 m/s under ``objective`` (a study trial's walk)."""
+    from geyer_env.fitness import Task
+    from geyer_env.simulation import Simulation
+
+    return Simulation(p, task=Task(1.3, 20.0, objective=objective)).run(20.0).episode_return
+
+
+def _exported_fitness(text: str) -> float:
+    """The trial fitness an exported set's header states."""
+    import re
+
+    return float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
+
+
 def _continued(study: str, start_file: Path):
     """The exported set of a gait-objective continuation study (experiments/human_gait/
     STUDY.toml), checked to have started from exactly ``start_file``, with its model options:
@@ -1361,10 +1376,7 @@ def test_the_ipop_restarts_continue_the_wide_optima_with_a_doubled_population(se
     length gain ends below 0.4 in seeds 1 and 3 (Table I 0.35; documented 0.21 / 0.35) and
     comes down from 1.27 to below 0.8 in seed 2 (documented 0.72), on a hill of its own
     (test_optimum_line_finds_the_ipop_seed_2_on_a_higher_hill_of_its_own)."""
-    import re
 
-    from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
 
     study = f"young-hamrect-ipop-seed{seed}"
     p, text, start = _continued(
@@ -1375,13 +1387,9 @@ def test_the_ipop_restarts_continue_the_wide_optima_with_a_doubled_population(se
     assert run["popsize"] == 26 and run["sigma0"] == 0.05 and run["seed"] == seed
     assert run["space"].endswith("space-hamrect-wide.toml")
 
-    def score(q) -> float:
-        return Simulation(q, task=Task(1.3, 20.0, objective="gait")).run(20.0).episode_return
-
-    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
-    new = score(p)
-    assert new == pytest.approx(fitness, abs=1e-6)
-    assert new > score(start)
+    new = _score_20s(p)
+    assert new == pytest.approx(_exported_fitness(text), abs=1e-6)
+    assert new > _score_20s(start)
     assert p.reflex["G_HFL"] < (0.8 if seed == 2 else 0.4) < start.reflex["G_HFL"] + 0.5
 
 
@@ -1558,14 +1566,11 @@ def test_the_step_speed_searches_brake_the_swing_knee_more_than_their_starts(see
     20-s gait-step-speed fitness and beats its start on it. Both swing-knee brakes end stronger
     than the start's (RF's flexion brake, BFSH's extension brake), and over 60 s the swing
     knee peaks lower than the start's (documented: see human_gait_step_speed.json)."""
-    import re
 
     sys.path.insert(0, str(REPO / "experiments"))
     import human_gait as hg
 
     from geyer_env.controllers import params as pr
-    from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
 
     study = f"young-stepspeed-seed{seed}"
     g = REPO / "experiments" / "human_gait"
@@ -1580,14 +1585,9 @@ def test_the_step_speed_searches_brake_the_swing_knee_more_than_their_starts(see
         head = json.loads(fh.readline())["user_attrs"]
     assert head["objective"] == "gait-step-speed" and head["speed_measure"] == "step_mean"
 
-    def score(q) -> float:
-        task = Task(1.3, 20.0, objective="gait-step-speed")
-        return Simulation(q, task=task).run(20.0).episode_return
-
-    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
-    new = score(p)
-    assert new == pytest.approx(fitness, abs=1e-6)
-    assert new > score(start_set)
+    new = _score_20s(p, "gait-step-speed")
+    assert new == pytest.approx(_exported_fitness(text), abs=1e-6)
+    assert new > _score_20s(start_set, "gait-step-speed")
     gains, gains0 = p.to_dict()["reflex"], start_set.to_dict()["reflex"]
     for brake in ("G_RF_knee_v", "G_BFSH_knee_v"):
         assert gains[brake] > gains0[brake], brake
@@ -1602,11 +1602,8 @@ def test_the_step_speed_search_from_ipop_seed_1_stopped_on_its_start():
     gait-step-speed search from exactly IPOP seed 1's optimum stopped by the rule with its
     start the best (trial 0): the exported set is IPOP seed 1's reflexes exactly, and it
     re-walks the trial's 20-s gait-step-speed fitness (documented 99.184)."""
-    import re
 
     from geyer_env.controllers import params as pr
-    from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
 
     g = REPO / "experiments" / "human_gait"
     text = (g / "young-stepspeed-seed1.toml").read_text()
@@ -1616,9 +1613,7 @@ def test_the_step_speed_search_from_ipop_seed_1_stopped_on_its_start():
     assert _archived_start("young-stepspeed-seed1") == start.to_dict()["reflex"]
     p = pr.load(g / "young-stepspeed-seed1.toml")
     assert p.to_dict()["reflex"] == start.to_dict()["reflex"] and p.options == start.options
-    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
-    res = Simulation(p, task=Task(1.3, 20.0, objective="gait-step-speed")).run(20.0)
-    assert res.episode_return == pytest.approx(fitness, abs=1e-6)
+    assert _score_20s(p, "gait-step-speed") == pytest.approx(_exported_fitness(text), abs=1e-6)
 
 
 def test_the_step_speed_ipop_restart_of_seed_2_swings_the_knee_in_target_and_joins_seeds_1_3():
@@ -1629,13 +1624,10 @@ def test_the_step_speed_ipop_restart_of_seed_2_swings_the_knee_in_target_and_joi
     knee peaks within the issue's 50-72 deg (documented 69.3), and with step-speed seeds 1 and
     3 it meets the repeatability target (documented: cadence spread 5.2 steps/min, curves
     within 1.6 deg hip and 4.6 deg knee)."""
-    import re
 
     sys.path.insert(0, str(REPO / "experiments"))
     import human_gait as hg
 
-    from geyer_env.fitness import Task
-    from geyer_env.simulation import Simulation
 
     g = REPO / "experiments" / "human_gait"
     study = "young-stepspeed-ipop-seed2"
@@ -1645,13 +1637,9 @@ def test_the_step_speed_ipop_restart_of_seed_2_swings_the_knee_in_target_and_joi
         run_rec = json.loads(fh.readline())["user_attrs"]["runs"][0]
     assert run_rec["popsize"] == 26 and run_rec["seed"] == 2
 
-    def score(q) -> float:
-        task = Task(1.3, 20.0, objective="gait-step-speed")
-        return Simulation(q, task=task).run(20.0).episode_return
-
-    fitness = float(re.search(r"fitness (\d+\.\d+)\n", text).group(1))
-    new = score(p)
-    assert new == pytest.approx(fitness, abs=1e-6) and new > score(start)
+    new = _score_20s(p, "gait-step-speed")
+    assert new == pytest.approx(_exported_fitness(text), abs=1e-6)
+    assert new > _score_20s(start, "gait-step-speed")
     ref = hg.reference_at()
     rows = [hg.measure(str(g / f), 60.0, ref) for f in (
         "young-stepspeed-seed1.toml", f"{study}.toml", "young-stepspeed-seed3.toml")]
